@@ -12,7 +12,8 @@ uncorrected play, the median by rig 2, the worst case by rig 3, the largest
 drop from one play to the next on the rigs without drift, and on the drifting
 rigs each new drive against the previous drive replayed on the new plant.
 
-    .venv/bin/python bench/robust_family.py [--rigs N] [--duration S]
+    .venv/bin/python bench/robust_family.py [--rigs N] [--duration S] [--plays K]
+                                            [--only rig01,rig11]
 """
 
 from __future__ import annotations
@@ -62,9 +63,16 @@ def main() -> int:
     ap.add_argument("--rigs", type=int, default=24)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--plays", type=int, default=10)
+    ap.add_argument("--only", default="", help="comma-separated rig names, e.g. rig01,rig11")
     args = ap.parse_args()
     t0 = time.monotonic()
     rigs = rf.draw(args.rigs)
+    if args.only:
+        names = args.only.split(",")
+        unknown = sorted(set(names) - {g.name for g in rigs})
+        if unknown:
+            ap.error(f"--only: no rig named {', '.join(unknown)} among the {len(rigs)} drawn")
+        rigs = [g for g in rigs if g.name in names]
     refs = rf.references(RATE_HZ, args.duration)
     with ThreadPoolExecutor(2) as pool:
         rows = [row for rs in pool.map(lambda g: run_rig(g, refs, args.plays), rigs) for row in rs]
@@ -93,6 +101,8 @@ def main() -> int:
           "cases (goal >= 97)")
     for name, sel in (("linear", False), ("hydraulic", True)):
         part = [row for row in rows if row["rig"].hydraulic is sel]
+        if not part:
+            continue
         print(f"  {name:9} rigs: rig 0 - unc. worst "
               f"{min(r['fits'][0] - r['unc'] for r in part):+.3f}, median by rig 2 "
               f"{statistics.median(max(r['fits'][:3]) for r in part):.3f}, worst by rig 3 "

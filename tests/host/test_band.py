@@ -113,3 +113,41 @@ def test_learning_extends_the_band_where_the_plays_excite(ident):
     est.add_play(r, _loop(r))
     assert est.weight(np.array([1.0, 80.0])).min() > 0.9
     assert est.weight(np.array([300.0]))[0] == 0.0  # nothing played there
+
+
+def test_below_the_band_a_rig_play_uses_the_position_loops_dc_asymptote(ident):
+    """A band from 5 Hz, and a rig whose response below 0.5 Hz is not coherent
+    with its drive (a slow wander, as seal friction and flow asymmetry give):
+    after one play the estimate there is the loop's asymptote, 1 at DC, meeting
+    the model at the band's edge, and the rig's slow error is corrected. Plays
+    on the model itself (``learn=False``) and the estimate before any play stay
+    as they were."""
+    _, _, model = ident
+    narrow = Band(5.0, 100.0)
+    r = signals.pink_noise(RATE, 10.0, band_hz=(0.5, 40.0), rms_mm=2.0, taper_s=0.5, seed=5)
+    t = np.arange(r.size) / RATE
+    wander = 0.3 * np.sin(2 * np.pi * 0.3 * t) * np.sin(2 * np.pi * 0.05 * t)
+
+    def rig(u):
+        return _loop(u) + wander
+
+    est = PlantEstimate(model, narrow)
+    assert est.weight(np.array([1.0]))[0] == 0.0  # nothing played yet
+    est.add_play(r, rig(r))
+    assert est.weight(np.array([0.0, 0.3, 1.0, 4.0])).tolist() == [1.0, 1.0, 1.0, 1.0]
+    p_lo = model.frequency_response(np.array([5.0]))[0]
+    low = est.response(np.array([0.0, 0.3]))
+    np.testing.assert_allclose(low, [1.0, 1 + (p_lo - 1) * 0.3 / 5.0], atol=1e-9)
+    frozen = PlantEstimate(model, narrow, learn=False)
+    frozen.add_play(r, rig(r))
+    assert frozen.weight(np.array([1.0]))[0] == 0.0
+
+    corr = ilc.Corrector(r, model, band=narrow)
+    u = ilc.iterate(r, model.simulate, model, band=narrow, model_update=False).drive  # rig 0
+    fits = []
+    for _ in range(3):
+        fits.append(corr.record(u, rig(u)))
+        u = corr.next_drive()
+    fits.append(corr.record(u, rig(u)))
+    print(fits)
+    assert fits[0] < 99.0 and fits[-1] > 99.9, fits

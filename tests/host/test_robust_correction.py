@@ -167,23 +167,8 @@ def test_median_by_rig_2_and_every_case_by_rig_3(family):
     _, _, _, rows = family
     by2 = [_by(fits, 2) for _, _, _, fits in rows]
     assert statistics.median(by2) >= 99.9, f"median by rig 2: {statistics.median(by2):.3f}"
-    for rig, key, _, fits in rows:
-        if not rig.hydraulic:
-            assert _by(fits, 3) >= 99.5, f"{rig.name} {key}: rig plays {fits}"
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: on single-rod (flow-asymmetric) and asymmetric-damper hydraulic rigs "
-    "the nonlinear distortion lowers the H1 coherence below 0.95 at low frequency, so the "
-    "trusted band's lower edge rises to 10-36 Hz and the error below it is corrected only by "
-    "the slow per-play learning (rig01, rig05, rig11, rig17: 88.9-98.8 % by rig 3); judging "
-    "the band on the robust BLA's distortion variance instead of raw coherence is the fix",
-)
-def test_every_hydraulic_case_by_rig_3(family):
-    _, _, _, rows = family
     low = [f"{rig.name} {key}: {_by(fits, 3):.3f}" for rig, key, _, fits in rows
-           if rig.hydraulic and _by(fits, 3) < 99.5]
+           if _by(fits, 3) < 99.5]
     assert not low, "below 99.5 % by rig 3: " + "; ".join(low)
 
 

@@ -15,7 +15,11 @@ module's constants):
 1. **excited**: the Welch PSD of the identification input at f is within
    :data:`EXCITATION_DB` (40 dB) of its peak;
 2. **coherent**: the coherence of the H1 estimate (:func:`ilcrig.frf.h1`) is
-   at least :data:`COHERENCE_MIN` (0.95);
+   at least :data:`COHERENCE_MIN` (0.9). With the 8 segments of the FRF that
+   leaves H1 a relative standard deviation of at most 8 %, which the
+   agreement test allows for; at 0.95, a band ended at a one-bin dip (0.93 at
+   81 Hz, on a rig whose coherence is 0.93-0.99 up to 100 Hz) and left the
+   error of a 0.5-100 Hz reference above it uncorrected;
 3. **agreed**: the model's response differs from H1 by at most
    :data:`AGREEMENT_MAX` (10 %) of |H1|, plus twice H1's own standard
    deviation, ``|H1| sqrt((1 - coh) / (2 n_seg coh))`` (Bendat and Piersol).
@@ -73,7 +77,7 @@ __all__ = [
 #: Input PSD at least this far (dB) below its peak counts as not excited.
 EXCITATION_DB = -40.0
 #: Smallest coherence of a trusted frequency.
-COHERENCE_MIN = 0.95
+COHERENCE_MIN = 0.9
 #: Largest relative difference of model and FRF at a trusted frequency.
 AGREEMENT_MAX = 0.10
 #: Runs of at most this many failing FRF bins inside the band are bridged.

@@ -33,10 +33,22 @@ play of a drive ``u`` with response ``y`` (both shape ``(n,)``, mm) on the rig,
   itself is the estimate, and the correction weight there is the learned
   weight ``clip((coh - COHERENCE_MIN) / (1 - COHERENCE_MIN) * 2, 0, 1)``.
 
-So the estimate a correction inverts is always the best one the data
-support, and the correction band is the union of the identification's band
-and the band the plays excite: a drive is never corrected where neither says
-anything.
+- **Below the model's band** (when it does not reach DC), where the plays
+  do not excite the rig coherently either, the estimate is the position
+  loop's low-frequency asymptote: a position loop tracks a constant, so its
+  response is 1 at DC, and it meets the model at the band's lower edge
+  ``lo``: ``P(f) = 1 + (P_arx(lo) - 1) f / lo`` for ``f < lo``. That is
+  what corrects the slow error of a rig whose identification is incoherent
+  at low frequency (seal friction and the flow asymmetry of a single-rod
+  actuator make a small identification multisine wander there), where the
+  ARX model itself is wrong. It applies only to plays on a rig
+  (``learn=True``), from the first play on: the model-corrected drive
+  (``rig 0``) is left as it was below the band, so it is never made worse
+  there, and the first rig play shows what the error there is.
+
+So the estimate a correction inverts is always the best one the data and the
+physics of a position loop support; the correction band of a rig play
+reaches down to DC.
 
 :meth:`PlantEstimate.predict` gives the response the estimate expects for a
 drive: for the first play, the model's simulation; after that, the latest
@@ -142,6 +154,9 @@ class PlantEstimate:
         self.rate_hz = model.rate_hz
         self.band = model_band(model) if band is None else band
         self.learn = learn
+        #: Below the band's lower edge, after a play on a rig, the position
+        #: loop's DC asymptote (see module doc).
+        self.low_asymptote = learn and self.band.lo_hz > 0
         self._plays: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
         self._learned: _Learned | None = None
 
@@ -230,6 +245,8 @@ class PlantEstimate:
         """
         f = np.abs(np.atleast_1d(np.asarray(f_hz, dtype=np.float64)))
         w = self.band.weight(f)
+        if self.low_asymptote and self._plays:
+            w = np.where(f < self.band.lo_hz, 1.0, w)
         if self._learned is not None:
             w = np.maximum(w, self._learned_at(f)[2])
         return np.asarray(w, dtype=np.float64)
@@ -259,9 +276,19 @@ class PlantEstimate:
             shrink = np.where(d2 > 0, np.clip(1 - var / d2, 0.0, 1.0), 0.0)
         rho_s = 1 + (rho - 1) * shrink * (w > 0)
         inner = p * rho_s
-        # outside the model's band the plays' own FRF, where it counts
-        out = np.where(w > 0, g, p)
+        # outside the model's band the plays' own FRF, where it counts; below
+        # it, where they do not, the position loop's DC asymptote
+        out = np.where(w > 0, g, self._outside(f, p))
         return np.asarray(inside * inner + (1 - inside) * out, dtype=np.complex128)
+
+    def _outside(self, f: NDArray[np.float64], p: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """`p` (the model at `f`), below the band's lower edge the DC asymptote."""
+        if not self.low_asymptote:
+            return p
+        lo = self.band.lo_hz
+        p_lo = complex(self.model.frequency_response(np.array([lo]))[0])
+        low = 1.0 + (p_lo - 1.0) * f / lo
+        return np.asarray(np.where(f < lo, low, p), dtype=np.complex128)
 
     def predict(self, drive: ArrayLike) -> NDArray[np.float64]:
         """The response the estimate expects for `drive`.

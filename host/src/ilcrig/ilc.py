@@ -175,13 +175,19 @@ def default_settings(model: ArxModel) -> tuple[float, float | None]:
     Returns
     -------
     gain : float
-        1.0 if ``model.validation_fit`` is None or >= 95 %, else 0.5.
+        1.0, whatever the model's validation fit. A low validation fit says
+        the record holds what the model cannot explain (noise, the slow wander
+        seal friction and flow asymmetry give), not that the model is wrong
+        where it corrects: the trusted band keeps the correction where the
+        model agrees with the measured FRF, the plays' own FRF refines it
+        (:mod:`ilcrig.estimate`), a play worse than the best is never built
+        on, and :data:`MAX_CHANGE` bounds every step. A gain of 0.5 halves the
+        error per play at best, and a rig would need four plays, not two.
     q_cutoff_hz : None
         No Q filter: the trusted band alone limits the correction.
     """
     _model(model, "model")
-    vf = model.validation_fit
-    return (1.0 if vf is None or vf >= 95.0 else 0.5), None
+    return 1.0, None
 
 
 def _regularisation(p: NDArray[np.complex128], w: NDArray[np.float64]) -> float:
