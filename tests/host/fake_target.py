@@ -157,7 +157,7 @@ class FakeTarget(threading.Thread):
                 self._reset_drive()
             elif code == 3 and self.state == 1:
                 self.state, self.n = 2, sig["DRIVE_LENGTH"]
-            elif code == 4:
+            elif code == 4 and not self.inject.get("ignore_stop"):  # a target gone deaf
                 self.state = {1: 0, 2: 3, 3: 0}.get(self.state, self.state)
             elif code == 6 and self.state in (1, 3, 4):
                 self.state, self.faults = 0, 0

@@ -209,6 +209,29 @@ def test_play_force_writes_the_load_cell_as_a_second_channel(tmp_path, channel, 
     assert len(err.strip().splitlines()) == 1 and "has no load cell" in err
 
 
+def test_ctrl_c_mid_play_says_so_when_the_target_does_not_confirm_the_stop(
+        tmp_path, channel, capsys, monkeypatch):
+    """"The target was stopped" only when its status said so."""
+    tgt = FakeTarget(channel, inject={"ignore_stop": True})
+
+    def progress(self, done, total):
+        if done >= 1000:
+            raise KeyboardInterrupt
+    monkeypatch.setattr(cli._ProgressBar, "__call__", progress)
+    tgt.start()
+    try:
+        io.write_signal(tmp_path / "d.csv", 3 * np.sin(np.arange(6000) / 40.0), RATE)
+        rc = cli.main(["play", str(tmp_path / "d.csv"), "-o", str(tmp_path / "y.csv"),
+                       "--interface", "virtual", "--channel", channel, "--timeout", "0.5"])
+    finally:
+        tgt.close()
+    err = capsys.readouterr().err
+    assert rc == 130 and not (tmp_path / "y.csv").exists()
+    assert len(err.strip().splitlines()) == 1, err
+    assert "STOP was sent but the target did not confirm it" in err
+    assert "the target was stopped" not in err
+
+
 def test_ctrl_c_mid_play_stops_the_target_and_writes_nothing(tmp_path, channel, capsys,
                                                                monkeypatch):
     ticks_at_interrupt = []

@@ -62,7 +62,7 @@ _PLUGINS = ("ilcrig.demo",)
 SIGNAL_OUT = (".csv", ".npz", ".rsp", ".drv", ".tim")
 JSON_OUT = (".json",)
 #: Whether this run has opened a rig (for the Ctrl-C message).
-_state = {"rig": False}
+_state: dict[str, Any] = {"rig": False}
 
 
 # --------------------------------------------------------------------------
@@ -195,6 +195,7 @@ def _open_rig(args: argparse.Namespace) -> Iterator[Any]:
         timeout_s=_options.BUS_DEFAULTS["timeout_s"] if args.timeout_s is None else args.timeout_s,
         heartbeat_timeout_ms=args.heartbeat_timeout_ms,
     ) as rig:
+        _state["rig"] = rig
         rig.on_progress = bar
         try:
             yield rig, bar
@@ -989,7 +990,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         _sigint.install()
         return _run(argv)
     except KeyboardInterrupt:
-        stopped = "the target was stopped and " if _state["rig"] else ""
+        rig = _state["rig"]
+        confirmed = getattr(rig, "stop_confirmed", None)
+        stopped = (
+            ""
+            if not rig or confirmed is None
+            else "the target was stopped and "
+            if confirmed
+            else "STOP was sent but the target did not confirm it; check the rig, and "
+        )
         print(f"ilcrig: interrupted; {stopped}no output was written", file=sys.stderr, flush=True)
         return EXIT_INTERRUPT
     finally:

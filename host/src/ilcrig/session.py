@@ -61,6 +61,9 @@ __all__ = ["PARAM_ATTEMPTS", "Rig", "open_bus", "vcan_available"]
 _LISTEN = ("RIG_PARAM_ACK", "RIG_STATUS", "RIG_RESPONSE")
 #: Requests of one parameter read or write before "no target answering".
 PARAM_ATTEMPTS = 3
+#: Shortest wait, s, for the target to confirm a STOP sent because a play failed
+#: or was interrupted (see :meth:`Rig._wait_not_running`).
+STOP_CONFIRM_S = 2.0
 #: Samples of flow-control margin below the target's buffer capacity.
 _WINDOW_MARGIN = 64
 
@@ -360,6 +363,9 @@ class Rig:
         self._heartbeat: Any = None
         self.heartbeat_by = ""
         self.on_progress: Progress | None = None
+        #: After a play that failed or was interrupted: whether the target then
+        #: confirmed it had stopped (None: no such stop yet).
+        self.stop_confirmed: bool | None = None
         self.channel_info = str(getattr(bus, "channel_info", "CAN bus"))
         self.state: State | None = None
         self.faults = 0
@@ -1055,9 +1061,12 @@ class Rig:
             f"{sample} (no frame for {silent_s:.1f} s); capture refused"
         )
 
-    def _wait_not_running(self) -> None:
-        """Wait (up to 2 timeouts) for a status that is neither RUNNING nor ramping."""
-        deadline = time.monotonic() + 2 * self.timeout_s
+    def _wait_not_running(self) -> bool:
+        """Wait for a status that is neither RUNNING nor ramping: True when one came.
+
+        Up to two timeouts, and at least :data:`STOP_CONFIRM_S`: the safe ramp
+        to a hold takes its time, and a user who pressed Ctrl-C wants to know."""
+        deadline = time.monotonic() + max(2 * self.timeout_s, STOP_CONFIRM_S)
         while time.monotonic() < deadline:
             got = self._recv(0.05)
             if (
@@ -1067,12 +1076,17 @@ class Rig:
                 and not got.signals["RAMPING"]
                 and got.signals["STATE"] != State.RUNNING
             ):
-                return
+                return True
+        return False
 
     def _stop_safely(self) -> None:
-        """STOP (the target ramps to a hold); best effort, never raises."""
+        """STOP (the target ramps to a hold); best effort, never raises.
+
+        Sets :attr:`stop_confirmed`: whether the target's status then said it
+        was no longer running."""
+        self.stop_confirmed = False
         try:
             self.command(Command.STOP)
-            self._wait_not_running()
+            self.stop_confirmed = self._wait_not_running()
         except Exception:  # noqa: BLE001 - already failing; keep the first error
             pass
