@@ -23,8 +23,8 @@ from ilcrig import arx, io
 
 RATE = 1000.0
 #: Runs the command; before a module named in ILCRIG_TEST_SLOW_IMPORT is
-#: imported it prints "importing <module>" and waits, so that the test can
-#: interrupt exactly there.
+#: imported it prints "importing <module>" and waits ILCRIG_TEST_SLOW_S
+#: seconds, so that the test can interrupt exactly there.
 WRAPPER = """
 import os, sys, time
 slow = os.environ["ILCRIG_TEST_SLOW_IMPORT"]
@@ -33,7 +33,7 @@ class Slow:
         if name == slow:
             sys.meta_path.remove(self)
             print("importing " + name, flush=True)
-            time.sleep(30)
+            time.sleep(float(os.environ["ILCRIG_TEST_SLOW_S"]))
         return None
 if slow:
     sys.meta_path.insert(0, Slow())
@@ -61,8 +61,9 @@ def _interactive() -> None:
 
 
 def _start(ws: Path, argv: list[str], slow: str = "",
-           sigint: object = _interactive) -> subprocess.Popen:
-    env = dict(os.environ, ILCRIG_TEST_SLOW_IMPORT=slow, PYTHONUNBUFFERED="1")
+           sigint: object = _interactive, slow_s: float = 30.0) -> subprocess.Popen:
+    env = dict(os.environ, ILCRIG_TEST_SLOW_IMPORT=slow, ILCRIG_TEST_SLOW_S=str(slow_s),
+               PYTHONUNBUFFERED="1")
     return subprocess.Popen([sys.executable, "-c", WRAPPER, *argv], cwd=ws, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=sigint)
@@ -112,8 +113,13 @@ def test_ctrl_c_while_the_outputs_are_staged(ws):
 
 
 def test_an_ignored_sigint_stays_ignored(ws):
-    """Started with SIGINT ignored (nohup, a background job), ilcrig keeps it so."""
-    p = _start(ws, CORRECT, slow="numpy",
+    """Started with SIGINT ignored (nohup, a background job), ilcrig keeps it so.
+
+    The signal arrives during a 3 s pause in numpy's import (where ilcrig's own
+    handler would already be in place); the command then runs to the end of a
+    2 s correction."""
+    io.write_signal(ws / "ref.csv", 3 * np.sin(np.arange(2000) / 30.0), RATE)
+    p = _start(ws, CORRECT, slow="numpy", slow_s=3.0,
                sigint=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     _wait_for(p, "importing numpy")
     p.send_signal(signal.SIGINT)

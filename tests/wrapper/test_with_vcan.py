@@ -14,7 +14,15 @@ def run(args, cwd=None, timeout=300):
                           text=True, timeout=timeout)
 
 
-def test_status_streams_cwd_and_paths_with_spaces(tmp_path):
+#: An unlinked temporary file truncated in the guest's /tmp (tempfile does it).
+UNLINKED_TMP = ("import tempfile; f = tempfile.TemporaryFile(); f.write(b'x' * 10); "
+                "f.seek(0); f.truncate(); print('truncated')")
+
+
+def test_status_streams_cwd_paths_with_spaces_and_tmp(tmp_path):
+    """One boot (each costs about 30 s on the VM path) checks the working dir, a
+    path with spaces both ways, stdout and stderr apart, vcan0 itself, the
+    guest's /tmp, and the command's own exit status."""
     # A subdirectory of the checkout whose name has a space, as the working dir.
     sub = ROOT / "build" / "with vcan test"
     sub.mkdir(parents=True, exist_ok=True)
@@ -22,12 +30,14 @@ def test_status_streams_cwd_and_paths_with_spaces(tmp_path):
     try:
         p = run(["sh", "-c", 'cat "in put.txt"; pwd; echo to-stderr >&2; '
                  'candump -n 1 vcan0 & sleep 1; cansend vcan0 123#DEADBEEF; wait; '
+                 f'python3 -c "{UNLINKED_TMP}"; '
                  'echo made > "out put.txt"; exit 7'], cwd=sub)
         assert p.returncode == 7, p.stderr
         lines = p.stdout.splitlines()
         assert lines[0] == "payload"
         assert lines[1] == str(sub)
         assert "123   [4]  DE AD BE EF" in p.stdout
+        assert lines[-1] == "truncated", p.stdout
         assert "to-stderr" in p.stderr and "to-stderr" not in p.stdout
         # It says once, on stderr, which path it took.
         assert sum("with-vcan:" in l and ("native" in l or "VM" in l)
@@ -37,9 +47,9 @@ def test_status_streams_cwd_and_paths_with_spaces(tmp_path):
         shutil.rmtree(sub)
 
 
-def test_false_and_signal_status():
-    p = run(["sh", "-c", "false || exit 1"])
-    assert p.returncode == 1
+def test_signal_status():
+    """A command killed by a signal: 128 + its number, as a shell reports it (a
+    plain exit status is checked above)."""
     p = run(["sh", "-c", "kill -TERM $$"])
     assert p.returncode == 128 + 15
 
@@ -55,13 +65,6 @@ def test_timeout_kills_a_hung_command_and_leaves_nothing(tmp_path):
     left = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True)
     assert left.stdout.strip() == ""
     assert list(tmp_path.iterdir()) == [], "the scratch dir was left behind"
-
-
-def test_tmp_in_the_guest_supports_unlinked_temporary_files():
-    p = run(["python3", "-c", "import tempfile; f = tempfile.TemporaryFile(); "
-             "f.write(b'x' * 10); f.seek(0); f.truncate(); print('truncated')"])
-    assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == "truncated"
 
 
 def test_usage_error_is_exit_2():
