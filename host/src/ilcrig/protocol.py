@@ -422,22 +422,55 @@ def frame_crc(frame_id: int, payload: bytes | bytearray) -> int:
 def frame_crc_batch(frame_id: int, data: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """:func:`frame_crc` of many frames of one id at once.
 
+    The CRC has no reflection, so over payloads of one length it is affine in
+    the bits: the CRC of the id and an all-zero payload, xor one term per
+    payload byte (:func:`_crc_terms`, looked up two bytes at a time).
+
     Parameters
     ----------
     frame_id : int
         11-bit frame id, node offset included.
     data : ndarray of uint8, shape (k, dlc)
-        Payloads (byte 0, the CRC, is skipped).
+        Payloads (byte 0, the CRC, is skipped); dlc <= 8.
 
     Returns
     -------
     ndarray of uint8, shape (k,)
     """
-    c = crc8(bytes(((frame_id >> 8) & 0x07, frame_id & 0xFF)), final=False)
-    crc = np.full(data.shape[0], c, dtype=np.uint8)
-    for j in range(1, data.shape[1]):
-        crc = _TABLE_NP[crc ^ data[:, j]]
-    return np.asarray(crc ^ 0xFF, dtype=np.uint8)
+    k, length = data.shape
+    if length == 8:
+        full = np.ascontiguousarray(data, dtype=np.uint8)
+    else:
+        full = np.zeros((k, 8), dtype=np.uint8)
+        full[:, :length] = data
+    terms = _crc_terms(length)[full.view("<u2") + _CRC_WORD_OFFSETS]
+    const = frame_crc(frame_id, bytes(length))
+    return np.asarray(np.bitwise_xor.reduce(terms, axis=1) ^ np.uint8(const), dtype=np.uint8)
+
+
+#: Where each of the four 16-bit words of a payload starts in :func:`_crc_terms`.
+_CRC_WORD_OFFSETS = np.arange(4, dtype=np.intp) << 16
+
+
+@functools.lru_cache(maxsize=8)
+def _crc_terms(length: int) -> NDArray[np.uint8]:
+    """What each 16-bit word of a `length`-byte payload adds to its frame CRC.
+
+    Returns
+    -------
+    ndarray of uint8, shape (4 * 65536,)
+        Entry ``j * 65536 + w``: the CRC term (init 0, no xor-out) of bytes
+        ``2j`` (low byte of `w`) and ``2j + 1`` (high byte) of the payload,
+        zero for byte 0 (the CRC) and for bytes past `length`.
+    """
+    byte = np.zeros((8, 256), dtype=np.uint8)
+    for pos in range(1, length):
+        v = _TABLE_NP[np.arange(256)]
+        for _ in range(length - 1 - pos):  # the zero bytes after it
+            v = _TABLE_NP[v]
+        byte[pos] = v
+    words = byte[0::2, None, :] ^ byte[1::2, :, None]  # [j, high, low]
+    return np.ascontiguousarray(words.reshape(-1))
 
 
 class Layout:
@@ -469,27 +502,38 @@ class Layout:
                 )
             self.fields[str(sig.name)] = (int(sig.start), int(sig.length), bool(sig.is_signed))
 
-    def unpack(self, data: NDArray[np.uint8]) -> dict[str, NDArray[np.int64]]:
+    def unpack(
+        self, data: NDArray[np.uint8], names: tuple[str, ...] | None = None
+    ) -> dict[str, NDArray[np.int64]]:
         """Raw signal values of many frames.
 
         Parameters
         ----------
         data : ndarray of uint8, shape (k, length)
             Payloads.
+        names : tuple of str, optional
+            Only these signals. Default: every signal.
 
         Returns
         -------
         dict of str to ndarray of int64, shape (k,)
         """
-        word = np.zeros(data.shape[0], dtype=np.uint64)
-        for j in range(self.length):
-            word |= data[:, j].astype(np.uint64) << np.uint64(8 * j)
+        if data.shape[1] == 8:
+            full = np.ascontiguousarray(data, dtype=np.uint8)
+        else:
+            full = np.zeros((data.shape[0], 8), dtype=np.uint8)
+            full[:, : self.length] = data[:, : self.length]
+        word = full.view("<u8")[:, 0]
         out: dict[str, NDArray[np.int64]] = {}
-        for name, (start, length, signed) in self.fields.items():
-            v = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(np.int64)
-            if signed:
-                v = np.where(v >= 1 << (length - 1), v - (1 << length), v)
-            out[name] = v
+        for name in self.fields if names is None else names:
+            start, length, signed = self.fields[name]
+            if signed:  # the field's top bit to bit 63, then an arithmetic shift down
+                top = (word << np.uint64(64 - start - length)).view(np.int64)
+                out[name] = top >> np.int64(64 - length)
+            else:
+                out[name] = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(
+                    np.int64
+                )
         return out
 
     def pack(self, values: dict[str, NDArray[np.int64]], k: int) -> NDArray[np.uint8]:

@@ -35,11 +35,14 @@ at :attr:`Rig.rate_hz`): the ``plant`` of :func:`ilcrig.ilc.iterate`.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import errno
+import os
 import select
 import socket
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any, NoReturn
 
@@ -150,9 +153,159 @@ _CAN_FRAME_BYTES = 16
 _CAN_EFF_FLAG = 0x80000000
 _CAN_RTR_FLAG = 0x40000000
 _CAN_ERR_FLAG = 0x20000000
+#: Frames per system call (and per receive batch).
 _BATCH = 4096
+#: Send attempts on a full transmit queue (ENOBUFS/EAGAIN) without progress, 1 ms apart.
+_SEND_ATTEMPTS = 200
+
+# struct iovec, msghdr and mmsghdr of <sys/socket.h> on Linux, as aligned numpy
+# records (the C layout): pointers and size_t are uintp, socklen_t 32 bits.
+_IOVEC = np.dtype([("base", np.uintp), ("len", np.uintp)], align=True)
+_MSGHDR = np.dtype(
+    [
+        ("name", np.uintp),
+        ("namelen", np.uint32),
+        ("iov", np.uintp),
+        ("iovlen", np.uintp),
+        ("control", np.uintp),
+        ("controllen", np.uintp),
+        ("flags", np.intc),
+    ],
+    align=True,
+)
+_MMSGHDR = np.dtype([("hdr", _MSGHDR), ("len", np.uintc)], align=True)
+#: msg_flags of a datagram longer than its buffer.
+_MSG_TRUNC = getattr(socket, "MSG_TRUNC", 0x20)
 
 Frames = tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.uint8], NDArray[np.uint8]]
+_MMsgCalls = tuple[Callable[..., int], Callable[..., int]]
+
+#: The per-frame fallback has been reported (once per process).
+_fallback_reported = False
+
+
+def _libc_mmsg() -> _MMsgCalls | None:
+    """libc's ``sendmmsg`` and ``recvmmsg`` through ctypes, or None where it has none."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        send, recv = libc.sendmmsg, libc.recvmmsg
+    except (OSError, AttributeError):
+        return None
+    send.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_uint, ctypes.c_int]
+    send.restype = ctypes.c_int
+    recv.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_uint, ctypes.c_int, ctypes.c_void_p]
+    recv.restype = ctypes.c_int
+    return send, recv
+
+
+def _report_fallback(why: str) -> None:
+    """Say once per process that a play's frames go one system call each."""
+    global _fallback_reported
+    if not _fallback_reported:
+        _fallback_reported = True
+        warnings.warn(
+            f"{why}: the frames of a play go one send/recv system call each (a slower play)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
+class _MMsgFrames:
+    """Batches of ``struct can_frame`` on a datagram socket: one ``sendmmsg`` or
+    ``recvmmsg`` per batch of up to ``_BATCH`` frames.
+
+    The vectors the kernel reads (one ``mmsghdr`` and one ``iovec`` per frame,
+    each pointing at a 16-byte row of a frame buffer) are built once, one set
+    for sending and one for receiving, and reused by every call.
+
+    Parameters
+    ----------
+    sock : socket.socket
+        A datagram socket (python-can's CAN_RAW socket; any datagram socket
+        carries the same 16-byte records).
+    calls : tuple
+        ``(sendmmsg, recvmmsg)`` of :func:`_libc_mmsg`.
+    """
+
+    def __init__(self, sock: socket.socket, calls: _MMsgCalls) -> None:
+        self.sock = sock
+        self._sendmmsg, self._recvmmsg = calls
+        self.tx, self._tx_iov, self._tx_msgs = self._vectors()
+        self.rx, self._rx_iov, self._rx_msgs = self._vectors()
+
+    @staticmethod
+    def _vectors() -> tuple[NDArray[np.uint8], NDArray[Any], NDArray[Any]]:
+        rows = np.arange(_BATCH, dtype=np.uintp)
+        buf = np.zeros((_BATCH, _CAN_FRAME_BYTES), dtype=np.uint8)
+        iov = np.zeros(_BATCH, dtype=_IOVEC)
+        iov["base"] = buf.ctypes.data + _CAN_FRAME_BYTES * rows
+        iov["len"] = _CAN_FRAME_BYTES
+        msgs = np.zeros(_BATCH, dtype=_MMSGHDR)
+        msgs["hdr"]["iov"] = iov.ctypes.data + _IOVEC.itemsize * rows
+        msgs["hdr"]["iovlen"] = 1
+        return buf, iov, msgs
+
+    def send(self, frame_id: int, data: NDArray[np.uint8]) -> None:
+        """Send one frame of id `frame_id` per row of `data` (shape (k, dlc)), in order.
+
+        Raises
+        ------
+        OSError
+            The kernel refused a frame (other than a full queue), or the queue
+            stayed full for ``_SEND_ATTEMPTS`` ms.
+        """
+        k, dlc = data.shape
+        fd = self.sock.fileno()
+        head = np.frombuffer(int(frame_id).to_bytes(4, "little"), dtype=np.uint8)
+        idle = 0
+        for start in range(0, k, _BATCH):
+            m = min(k - start, _BATCH)
+            tx = self.tx[:m]
+            tx[:] = 0
+            tx[:, 0:4] = head
+            tx[:, 4] = dlc
+            tx[:, 8 : 8 + dlc] = data[start : start + m]
+            sent = 0
+            while sent < m:
+                addr = self._tx_msgs.ctypes.data + sent * _MMSGHDR.itemsize
+                r = self._sendmmsg(fd, addr, m - sent, socket.MSG_DONTWAIT)
+                if r > 0:
+                    sent, idle = sent + r, 0
+                    continue
+                err = ctypes.get_errno()
+                if err == errno.EINTR:
+                    continue
+                idle += 1
+                if err not in (errno.ENOBUFS, errno.EAGAIN) or idle >= _SEND_ATTEMPTS:
+                    raise OSError(err, os.strerror(err))
+                time.sleep(0.001)
+
+    def recv(self, timeout: float) -> NDArray[np.uint8]:
+        """Every frame queued now (up to ``_BATCH``), waiting up to `timeout` s for
+        the first: shape (k, 16); a record of another size (cut short) is dropped.
+
+        Raises
+        ------
+        OSError
+            The receive failed (other than nothing queued).
+        """
+        if not select.select([self.sock], [], [], timeout)[0]:
+            return self.rx[:0].copy()
+        fd = self.sock.fileno()
+        while True:
+            r = self._recvmmsg(fd, self._rx_msgs.ctypes.data, _BATCH, socket.MSG_DONTWAIT, None)
+            if r >= 0:
+                break
+            err = ctypes.get_errno()
+            if err == errno.EAGAIN:
+                r = 0
+                break
+            if err != errno.EINTR:
+                raise OSError(err, os.strerror(err))
+        got = self._rx_msgs[:r]
+        cut = (got["hdr"]["flags"] & _MSG_TRUNC) != 0
+        whole: NDArray[np.bool_] = (got["len"] == _CAN_FRAME_BYTES) & ~cut
+        return self.rx[:r][whole]
 
 
 class _FrameIO:
@@ -161,25 +314,58 @@ class _FrameIO:
     On SocketCAN it reads and writes ``struct can_frame`` on python-can's own
     socket (the kernel filters python-can set apply): no ``can.Message`` per
     frame, which is what bounded a play to a few hundred samples a second in
-    the with-vcan VM. Any other python-can interface goes through the bus.
+    the with-vcan VM, and one ``sendmmsg``/``recvmmsg`` system call per batch
+    (:class:`_MMsgFrames`). Where libc or the kernel has no such call, one
+    ``send``/``recv`` per frame (said once, :func:`_report_fallback`). Any
+    other python-can interface goes through the bus.
+
+    Parameters
+    ----------
+    bus : can.BusABC
+    sock : socket.socket, optional
+        The datagram socket of the frames. Default: the bus's own CAN_RAW
+        socket, if it has one.
     """
 
-    def __init__(self, bus: can.BusABC) -> None:
+    def __init__(self, bus: can.BusABC, sock: socket.socket | None = None) -> None:
         self.bus = bus
-        sock = getattr(bus, "socket", None)
-        self.sock: socket.socket | None = None
-        if (
-            isinstance(sock, socket.socket)
-            and sock.family == getattr(socket, "AF_CAN", -1)
-            and sock.type == socket.SOCK_RAW
-        ):
-            self.sock = sock
+        if sock is None:
+            own = getattr(bus, "socket", None)
+            if (
+                isinstance(own, socket.socket)
+                and own.family == getattr(socket, "AF_CAN", -1)
+                and own.type == socket.SOCK_RAW
+            ):
+                sock = own
+        self.sock = sock
+        self.mmsg: _MMsgFrames | None = None
+        if sock is not None:
+            calls = _libc_mmsg()
+            if calls is not None:
+                self.mmsg = _MMsgFrames(sock, calls)
+            else:
+                _report_fallback("this C library has no sendmmsg/recvmmsg")
+
+    def _no_mmsg(self, exc: OSError) -> bool:
+        """Fall back to a call per frame when the kernel lacks the batch calls."""
+        if exc.errno != errno.ENOSYS:
+            return False
+        self.mmsg = None
+        _report_fallback("this kernel has no sendmmsg/recvmmsg")
+        return True
 
     def send(self, frame_id: int, data: NDArray[np.uint8], start: int, stop: int) -> int:
         """Send frames ``data[start:stop]`` of one id; return `stop`."""
         if stop <= start:
             return start
         dlc = data.shape[1]
+        if self.mmsg is not None:
+            try:
+                self.mmsg.send(frame_id, data[start:stop])
+                return stop
+            except OSError as exc:
+                if not self._no_mmsg(exc):
+                    raise RigError(f"cannot send on {self.bus.channel_info}: {exc}") from exc
         if self.sock is None:
             for row in data[start:stop]:
                 self._send_msg(
@@ -195,23 +381,26 @@ class _FrameIO:
         raw = memoryview(buf.tobytes())
         for i in range(0, len(raw), _CAN_FRAME_BYTES):
             frame = raw[i : i + _CAN_FRAME_BYTES]
-            for attempt in range(200):
+            for attempt in range(_SEND_ATTEMPTS):
                 try:
                     self.sock.send(frame)
                     break
                 except OSError as exc:  # ENOBUFS: a real interface's queue is full
-                    if attempt == 199 or exc.errno not in (errno.ENOBUFS, errno.EAGAIN):
+                    if attempt == _SEND_ATTEMPTS - 1 or exc.errno not in (
+                        errno.ENOBUFS,
+                        errno.EAGAIN,
+                    ):
                         raise RigError(f"cannot send on {self.bus.channel_info}: {exc}") from exc
                     time.sleep(0.001)
         return stop
 
     def _send_msg(self, msg: can.Message) -> None:
-        for attempt in range(200):
+        for attempt in range(_SEND_ATTEMPTS):
             try:
                 self.bus.send(msg, timeout=0.2)
                 return
             except can.CanOperationError as exc:
-                if attempt == 199:
+                if attempt == _SEND_ATTEMPTS - 1:
                     raise RigError(f"cannot send on {self.bus.channel_info}: {exc}") from exc
                 time.sleep(0.001)
 
@@ -244,19 +433,36 @@ class _FrameIO:
                 np.array([len(m.data) for m in msgs], dtype=np.uint8),
                 data,
             )
+        raw: NDArray[np.uint8] | None = None
+        if self.mmsg is not None:
+            try:
+                raw = self.mmsg.recv(timeout)
+            except OSError as exc:
+                if not self._no_mmsg(exc):
+                    raise RigError(f"cannot receive on {self.bus.channel_info}: {exc}") from exc
+        if raw is None:
+            raw = self._recv_each(self.sock, timeout)
+        return _split_frames(raw)
+
+    @staticmethod
+    def _recv_each(sock: socket.socket, timeout: float) -> NDArray[np.uint8]:
         chunks: list[bytes] = []
-        if select.select([self.sock], [], [], timeout)[0]:
+        if select.select([sock], [], [], timeout)[0]:
             while len(chunks) < _BATCH:
                 try:
-                    chunks.append(self.sock.recv(_CAN_FRAME_BYTES, socket.MSG_DONTWAIT))
+                    chunks.append(sock.recv(_CAN_FRAME_BYTES, socket.MSG_DONTWAIT))
                 except BlockingIOError:
                     break
-        raw = np.frombuffer(
+        return np.frombuffer(
             b"".join(c for c in chunks if len(c) == _CAN_FRAME_BYTES), dtype=np.uint8
         ).reshape(-1, _CAN_FRAME_BYTES)
-        word = raw[:, 0:4].copy().view("<u4")[:, 0].astype(np.int64)
-        flags = _CAN_EFF_FLAG | _CAN_RTR_FLAG | _CAN_ERR_FLAG
-        return (word & 0x1FFFFFFF, (word & flags) != 0, raw[:, 4].copy(), raw[:, 8:16].copy())
+
+
+def _split_frames(raw: NDArray[np.uint8]) -> Frames:
+    """``struct can_frame`` records (shape (k, 16)) -> ids, extended, dlc, data."""
+    word = raw[:, 0:4].copy().view("<u4")[:, 0].astype(np.int64)
+    flags = _CAN_EFF_FLAG | _CAN_RTR_FLAG | _CAN_ERR_FLAG
+    return (word & 0x1FFFFFFF, (word & flags) != 0, raw[:, 4].copy(), raw[:, 8:16].copy())
 
 
 class _Stream:
@@ -280,6 +486,7 @@ class _Stream:
         self.name, self.what, self.signal, self.pairs = name, what, signal, pairs
         self.frame_id = codec.frame_id(name)
         self.layout = codec.layout(name)
+        self.fields = ("SEQ", signal + "0", signal + "1")  # what a capture unpacks
         self.scale = codec.scale(name, signal + "0")
         self.raw = np.empty(2 * pairs)
         self.expected = 0  # next SEQ
@@ -911,15 +1118,15 @@ class Rig:
     ) -> None:
         """Keep the drive window full and capture the response, a batch at a time.
 
-        The common case -- a run of stream frames (the response, and the
-        force interleaved with it) -- is checked and stored with one vectorised
-        pass per stream (CRC, DLC, SEQ); anything else in a batch (a status) is
-        handled frame by frame, in the order the frames arrived. The response
-        stream (``streams[0]``) is the flow-control credit.
+        The stream frames of a batch (the response, and the force interleaved
+        with it) are checked and stored with one vectorised pass per stream
+        (CRC, DLC, SEQ); anything else in it (a status) is decoded frame by
+        frame, in the order the frames arrived, and a FAULT status refuses the
+        capture at the sample the stream frames before it reached. The
+        response stream (``streams[0]``) is the flow-control credit.
         """
         nframes = len(frames)
         resp = streams[0]
-        stream_ids = np.array([s.frame_id for s in streams], dtype=np.int64)
         ahead = self._window_frames(len(streams) > 1)
         last_frame_time = time.monotonic()
         while any(s.expected < nframes for s in streams):
@@ -928,32 +1135,30 @@ class Rig:
                 sent = self._io.send(drive_id, frames, sent, room)
             ids, ext, dlc, data = self._io.recv(0.05)
             now = time.monotonic()
-            i, m = 0, ids.size
-            got_response = False
-            in_stream = np.isin(ids, stream_ids) & ~ext
-            while i < m:
-                # a run of stream frames: each stream's in one pass
-                j = i
-                while j < m and in_stream[j]:
-                    j += 1
-                if j > i:
-                    for st in streams:
-                        sel = i + np.flatnonzero(ids[i:j] == st.frame_id)
-                        if sel.size:
-                            self._take(st, data[sel], dlc[sel])
-                    got_response = True
-                    i = j
-                    continue
+            which = [~ext & (ids == st.frame_id) for st in streams]
+            in_stream = which[0] if len(which) == 1 else np.logical_or.reduce(which)
+            # the other frames (statuses) in the order they came: a FAULT ends
+            # the batch, after the stream frames that came before it
+            end, fault = ids.size, False
+            for i in np.flatnonzero(~in_stream).tolist():
                 d = self.codec.decode(int(ids[i]), bytes(data[i, : dlc[i]]), extended=bool(ext[i]))
                 if d.ok and d.name == "RIG_STATUS":
                     self._status(d)
                     if d.signals["STATE"] == State.FAULT:
-                        raise TargetFaultError(
-                            f"target on {self.channel_info} node {self.node} went to FAULT "
-                            f"({protocol.fault_names(self.faults)}) at sample "
-                            f"{2 * resp.expected} of {n}; capture refused"
-                        )
-                i += 1
+                        end, fault = i, True
+                        break
+            got_response = False
+            for st, mine in zip(streams, which, strict=True):
+                sel = np.flatnonzero(mine[:end])
+                if sel.size:
+                    self._take(st, data[sel], dlc[sel])
+                    got_response = True
+            if fault:
+                raise TargetFaultError(
+                    f"target on {self.channel_info} node {self.node} went to FAULT "
+                    f"({protocol.fault_names(self.faults)}) at sample "
+                    f"{2 * resp.expected} of {n}; capture refused"
+                )
             if got_response:
                 last_frame_time = now
                 if progress is not None:
@@ -966,30 +1171,28 @@ class Rig:
         k = int(data.shape[0])
         layout = st.layout
         expected = st.expected
-        bad_dlc = dlc != layout.length
-        if np.any(bad_dlc):
-            i = int(np.argmax(bad_dlc))
-            self._take(st, data[:i], dlc[:i])
-            raise CaptureError(
-                f"{st.what} frame with a {FrameError.BAD_DLC.value} where SEQ {expected + i} "
-                f"(samples {2 * (expected + i)}-{2 * (expected + i) + 1}) was expected; capture "
-                "refused"
-            )
-        bad_crc = protocol.frame_crc_batch(st.frame_id, data) != data[:, 0]
-        v = layout.unpack(data)
+        payload = data[:, : layout.length]
+        v = layout.unpack(payload, st.fields)
         seq = v["SEQ"]
-        want = expected + np.arange(k)
-        wrong = bad_crc | (seq != want)
+        bad_dlc = dlc != layout.length
+        bad_crc = protocol.frame_crc_batch(st.frame_id, payload) != payload[:, 0]
+        wrong = bad_dlc | bad_crc | (seq != np.arange(expected, expected + k))
         if np.any(wrong):
             i = int(np.argmax(wrong))
             self._take(st, data[:i], dlc[:i])
+            if bad_dlc[i]:
+                raise CaptureError(
+                    f"{st.what} frame with a {FrameError.BAD_DLC.value} where SEQ {expected + i} "
+                    f"(samples {2 * (expected + i)}-{2 * (expected + i) + 1}) was expected; "
+                    "capture refused"
+                )
             expected = st.expected
             if bad_crc[i]:
                 raise CaptureError(
                     f"{st.what} frame with a {FrameError.BAD_CRC.value} where SEQ {expected} "
                     f"(samples {2 * expected}-{2 * expected + 1}) was expected; capture refused"
                 )
-            later = seq[i + 1 :][~bad_crc[i + 1 :]]
+            later = seq[i + 1 :][~(bad_crc | bad_dlc)[i + 1 :]]
             self._sequence_error(
                 int(seq[i]), expected, arrived_later=bool(np.any(later == expected)), stream=st
             )
