@@ -391,6 +391,7 @@ int main(int argc, char **argv)
                     rig_target_tick(&g_target, now_us32(), 0u);
                     ++k;
                 }
+                (void)rig_socketcan_flush(&port.can); /* the burst's frames, one sendmmsg */
                 if (k == 0) {
                     (void)rig_socketcan_wait(&port.can, 1);
                 }
@@ -410,6 +411,7 @@ int main(int argc, char **argv)
                                     (late_us > UINT32_MAX) ? UINT32_MAX : (uint32_t)late_us);
                     next += period;
                     ++burst;
+                    (void)rig_socketcan_flush(&port.can); /* this tick's frames now */
                     drain(&port, &g_target);
                     rig_target_poll(&g_target, now_us32()); /* status and timeouts go on */
                     due = rig_target_tick_due(&g_target) && !port.stalled;
@@ -424,6 +426,7 @@ int main(int argc, char **argv)
                 /* Behind after a burst (an overloaded machine): sleep a little anyway,
                  * so that a SCHED_FIFO loop never takes the CPU from everything else;
                  * the late ticks catch up in the next bursts (model time is nominal). */
+                (void)rig_socketcan_flush(&port.can);
                 wake = (next > t) ? next : t + RIG_RT_MIN_SLEEP_NS;
                 ts.tv_sec = (time_t)(wake / 1000000000u);
                 ts.tv_nsec = (long)(wake % 1000000000u);
