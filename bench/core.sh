@@ -29,7 +29,7 @@ ir_per_tick bench/core/all-features.ini 1000
 ir_per_tick bench/core/all-physics.ini 2500
 
 flags=(-std=c99 -mcpu=cortex-m4 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections -DNDEBUG)
-loop=(rig_fixed rig_pid rig_valve rig_actuator rig_hydraulic rig_friction rig_sensor rig_limits
+loop=(rig_fixed rig_pid rig_valve rig_actuator rig_hydraulic rig_sensor rig_limits
       rig_loop)
 for m in "${loop[@]}"; do
   arm-none-eabi-gcc "${flags[@]}" -Ifirmware/core -Ifirmware/generated -c firmware/core/$m.c -o "$out/$m.o"

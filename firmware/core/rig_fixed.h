@@ -23,6 +23,15 @@
 #define RIG_Q29_ONE ((int32_t)1 << 29)
 #define RIG_Q30_ONE ((int32_t)1 << 30)
 
+/* A static helper of a hot path that the compiler must inline (a substep
+ * calls it twice, which GCC otherwise keeps out of line); plain inline on
+ * other compilers and when optimising for size (-Os). */
+#if defined(__GNUC__) && !defined(__OPTIMIZE_SIZE__)
+#define RIG_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define RIG_ALWAYS_INLINE inline
+#endif
+
 /* Clamps a 64-bit value to [lo, hi] (lo <= hi). */
 static inline int64_t rig_clamp_s64(int64_t x, int64_t lo, int64_t hi)
 {

@@ -60,16 +60,10 @@ void rig_hyd_land(const rig_hyd_coeffs_t *c, int64_t qf_q16, int32_t y_q30, int6
     }
 }
 
-int64_t rig_hyd_force_q8(const rig_hyd_t *s, const rig_hyd_coeffs_t *c)
-{
-    return rig_rshift_round((int64_t)c->f_q8[0] * s->p_q30[0], 30) -
-           rig_rshift_round((int64_t)c->f_q8[1] * s->p_q30[1], 30) + c->f0_q8;
-}
-
 /* The pressure change of one chamber over the substep, Q1.30:
  * h f phi(z) with h f = h B net / L and z = w / L, w = h B K (all mm). */
-static inline int64_t chamber_step(const rig_hyd_coeffs_t *c, int64_t net_q16, uint64_t k_q8,
-                                   uint64_t len)
+static RIG_ALWAYS_INLINE int64_t chamber_step(const rig_hyd_coeffs_t *c, int64_t net_q16,
+                                              uint64_t k_q8, uint64_t len)
 {
     net_q16 = rig_clamp_s64(net_q16, -NET_BOUND, NET_BOUND);
     const int64_t hbnet_q16 = rig_rshift_round(net_q16 * c->hb_q30, 30); /* h B net, mm */

@@ -75,6 +75,7 @@
 #include <stdint.h>
 
 #include "rig_config.h"
+#include "rig_fixed.h"
 
 typedef struct rig_hyd_coeffs {
     int32_t lap_q29;
@@ -108,8 +109,12 @@ void rig_hyd_init(rig_hyd_t *s, const rig_hyd_coeffs_t *c);
 void rig_hyd_land(const rig_hyd_coeffs_t *c, int64_t qf_q16, int32_t y_q30, int64_t *q_q16,
                   int64_t *k_q8);
 
-/* The oil's force on the piston, N Q24.8. */
-int64_t rig_hyd_force_q8(const rig_hyd_t *s, const rig_hyd_coeffs_t *c);
+/* The oil's force on the piston, N Q24.8 (inline: taken every substep). */
+static inline int64_t rig_hyd_force_q8(const rig_hyd_t *s, const rig_hyd_coeffs_t *c)
+{
+    return rig_rshift_round((int64_t)c->f_q8[0] * s->p_q30[0], 30) -
+           rig_rshift_round((int64_t)c->f_q8[1] * s->p_q30[1], 30) + c->f0_q8;
+}
 
 /* One substep of both pressures: spool at the substep's midpoint (Q2.29),
  * piston velocity of the half substep (mm/s Q16.16), piston position at the

@@ -5,7 +5,7 @@
 set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_fixed.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_pid.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_valve.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_actuator.c
-    ${CMAKE_SOURCE_DIR}/firmware/core/rig_hydraulic.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_friction.c
+    ${CMAKE_SOURCE_DIR}/firmware/core/rig_hydraulic.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_sensor.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_limits.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_loop.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_params.c
