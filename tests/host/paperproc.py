@@ -1,0 +1,58 @@
+"""The paper's one model-based correction, frozen (issue 13).
+
+Written out here, independent of ilcrig's defaults (workflow.fit_model, the
+robust correction), so that the calibration of the virtual rig does not move
+when those evolve. tests/host/test_calibration_paper.py asserts the
+calibration with it; bench/calibration_scan.py scans plant parameters with it.
+
+The procedure, every parameter in this file:
+
+1. identify an ARX model from the multisine reference played on the rig
+   (each plant identifies its own model): ``arx.identify(u, y, rate_hz=1000,
+   nk=range(0, 11), max_na=10, max_nb=10)``;
+2. 3 model iterations of u <- u + L e, e = r - model(u), u starting at r,
+   with L the stable inverse (``ilcrig.inverse.StableInverse``) regularised
+   at lambda = 1e-4 of the peak of |P|, learning gain gamma = 1, no Q filter;
+3. play the result once on the rig (the paper's "corrected" fit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ilcrig import arx, metrics
+from ilcrig.arx import ArxModel
+from ilcrig.inverse import StableInverse
+
+RATE_HZ = 1000
+NK = range(0, 11)
+MAX_NA = 10
+MAX_NB = 10
+REL_REG = 1e-4  # lambda, relative to the peak of |P|
+GAMMA = 1.0
+MODEL_ITERATIONS = 3
+
+Plant = Callable[[np.ndarray], np.ndarray]
+
+
+def identify(multisine: np.ndarray, plant: Plant) -> ArxModel:
+    """Step 1: the model from the multisine reference played on `plant`."""
+    y = plant(multisine)
+    return arx.identify(multisine, y, rate_hz=RATE_HZ, nk=NK, max_na=MAX_NA, max_nb=MAX_NB)
+
+
+def corrected_drive(r: np.ndarray, model: ArxModel) -> np.ndarray:
+    """Step 2: the drive after the model iterations (mm)."""
+    inv = StableInverse(model, rel_reg=REL_REG)
+    u = np.array(r, dtype=np.float64)
+    for _ in range(MODEL_ITERATIONS):
+        u = u + GAMMA * inv.apply(r - model.simulate(u))  # no Q filter
+    return u
+
+
+def fits(r: np.ndarray, model: ArxModel, plant: Plant) -> tuple[float, float, np.ndarray]:
+    """Uncorrected fit, the paper's corrected fit (step 3), %, and the corrected drive."""
+    u = corrected_drive(r, model)
+    return metrics.fit(plant(r), r), metrics.fit(plant(u), r), u
