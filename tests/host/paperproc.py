@@ -19,9 +19,9 @@ The procedure, every parameter in this file:
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
-
 from ilcrig import arx, metrics
 from ilcrig.arx import ArxModel
 from ilcrig.inverse import StableInverse
@@ -33,6 +33,12 @@ MAX_NB = 10
 REL_REG = 1e-4  # lambda, relative to the peak of |P|
 GAMMA = 1.0
 MODEL_ITERATIONS = 3
+
+#: The levels the calibration plays ilcrig.signals.reference_set(rate_hz=1000,
+#: duration_s=20, seed=0) at, fractions of its rms (multisine 1 mm, pink
+#: 1.5 mm, road 8 mm rms): the standard amplitudes are beyond an 850-class
+#: rig (docs/plant-physics.md#capacity); the paper gives none.
+LEVELS = {"multisine": 1 / 3, "pink": 0.3, "road": 1.0}
 
 Plant = Callable[[np.ndarray], np.ndarray]
 
@@ -56,3 +62,11 @@ def fits(r: np.ndarray, model: ArxModel, plant: Plant) -> tuple[float, float, np
     """Uncorrected fit, the paper's corrected fit (step 3), %, and the corrected drive."""
     u = corrected_drive(r, model)
     return metrics.fit(plant(r), r), metrics.fit(plant(u), r), u
+
+
+
+def played_peaks(plant_text: str, drive: np.ndarray, tmp: Path) -> tuple[float, float]:
+    """Peak load pressure / (supply - return) and peak spool / its limit of
+    `drive` played through the loop (``rigsim --capacity``, played)."""
+    cap = rf.capacity(plant_text, drive, tmp)
+    return cap["played_pressure"], cap["played_spool"]

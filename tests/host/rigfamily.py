@@ -127,7 +127,8 @@ def capacity(plant_text: str, drive: np.ndarray, tmp: Path,
     """``rigsim --capacity`` of `drive` (mm) on a plant file: the no-load velocity
     (mm/s), the mid-stroke oil column (Hz), the peak load pressure played through
     the loop and the peak oil force demanded (fractions of supply minus return and
-    of stall), and the factor the drive is trackable up to."""
+    of stall), the peak spool played (fraction of its limit), and the factor the
+    drive is trackable up to."""
     plant = tmp / "capacity.ini"
     plant.write_text(plant_text)
     t = np.arange(drive.size) / rate_hz
@@ -146,6 +147,7 @@ def capacity(plant_text: str, drive: np.ndarray, tmp: Path,
     return {"v_no_load_mm_s": num(r"no-load velocity ([0-9.]+) mm/s"),
             "oil_mid_hz": num(r"oil column ([0-9.]+) Hz at mid-stroke"),
             "played_pressure": num(r"peak load pressure / \(supply - return\)\s+([0-9.]+)"),
+            "played_spool": num(r"peak spool / spool limit\s+([0-9.]+)"),
             "demanded_force": num(r"peak oil force / stall force\s+([0-9.]+)"),
             "trackable": num(r"trackable up to this x drive\s+([0-9.]+)")}
 
