@@ -22,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import rigfamily as rf
 from ilcrig import arx, metrics
 from ilcrig.arx import ArxModel
 from ilcrig.inverse import StableInverse
