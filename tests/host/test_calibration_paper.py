@@ -14,7 +14,8 @@ Asserted (the issue's calibration bounds):
 - the paper's corrected fits within 85-97 %, ordered pink < multisine < road;
 - pink with the damper no better than without;
 - within the rig's capacity: peak load pressure <= 0.9 of supply minus return
-  and the spool within its limit in every corrected play;
+  and the spool within its limit in the paper's corrected play and in
+  ilcrig's converged (best) drive;
 - ilcrig with its own defaults (workflow.fit_model on the built-in
   identification multisine at the multisine's level, workflow.run_correction
   with the rig as the plant) beats the paper on each of the four cases:
@@ -77,8 +78,9 @@ def table(tmp_path_factory):
         unc, cor, u = paperproc.fits(r, paper_model, plant)
         res = workflow.run_correction(r, ours, plant, iterations=3)
         rig = [p.fit for p in res.rig_plays.records]
-        return unc, cor, paperproc.played_peaks(texts[name], u,
-                                                  tmp_path_factory.mktemp("cap")), rig
+        tmp = tmp_path_factory.mktemp("cap")
+        peaks = [paperproc.played_peaks(texts[name], d, tmp) for d in (u, res.drive)]
+        return unc, cor, tuple(max(v) for v in zip(*peaks, strict=True)), rig
 
     with ThreadPoolExecutor(2) as pool:
         fitted = dict(zip(texts, pool.map(models, texts), strict=True))
@@ -90,7 +92,8 @@ def table(tmp_path_factory):
         pu_s = "-" if pu is None else f"{pu:.2f}"
         lines.append(f"{case:13} | {pu_s:>10} {unc:11.2f} | {paper.fit(case, 'rig', 0):9.2f} "
                      f"{cor:10.2f} | {p:4.2f} {s:5.2f} | " + " ".join(f"{f:7.2f}" for f in rig))
-    print("\n" + "\n".join(lines))
+    print("\n" + "\n".join(lines) + "\n(p_L, spool: the larger of the paper's corrected "
+          "play and ilcrig's best drive, played; of supply - return and of the spool limit)")
     return rows
 
 
@@ -109,6 +112,7 @@ def test_the_paper_correction_lands_where_the_paper_did(table):
 
 
 def test_corrected_plays_within_the_rig_capacity(table):
+    # p, s: the larger of the paper's corrected play and ilcrig's best drive
     for case, (_, _, (p, s), _) in table.items():
         assert p <= 0.9, f"{case}: peak load pressure {p:.3f} of supply - return"
         assert s <= 1.0, f"{case}: peak spool {s:.3f} of its limit"
