@@ -128,12 +128,12 @@ def row(label: str, over: dict[str, float], std: dict[str, np.ndarray]) -> str:
             a = evaluate(keys, refs, tmp)
             b = evaluate(dk, refs, tmp, cases=("pink",))
         except (RuntimeError, subprocess.CalledProcessError) as e:
-            return f"{label:24} | refused: {str(e).splitlines()[-1][-90:]}"
+            return f"{label:26} | refused: {str(e).splitlines()[-1][-90:]}"
     unc = " ".join(f"{a[c][0]:6.2f}" for c in CASES)
     cor = " ".join(f"{a[c][1]:6.2f}" for c in CASES)
     p = max(v[2] for v in (*a.values(), *b.values()))
     s = max(v[3] for v in (*a.values(), *b.values()))
-    return f"{label:24} | {unc} | {cor} | {b['pink'][1]:6.2f} | {p:5.2f} {s:5.2f}"
+    return f"{label:26} | {unc} | {cor} | {b['pink'][1]:6.2f} | {p:5.2f} {s:5.2f}"
 
 
 def main() -> None:
@@ -144,9 +144,9 @@ def main() -> None:
     todo = [(k, v) for k, v in SCAN.items() if not args.only or k in args.only]
     tgt_u = " ".join(f"{paper.FITS[(c, 'model', 0)]:6.2f}" for c in CASES)
     tgt_c = " ".join(f"{paper.FITS[(c, 'rig', 0)]:6.2f}" for c in CASES)
-    print(f"{'plant':24} | uncorrected ms/pink/road | paper-corrected ms/pink/road "
+    print(f"{'plant':26} | uncorrected ms/pink/road | paper-corrected ms/pink/road "
           f"| damper pink | p_L  spool")
-    print(f"{'(paper)':24} | {tgt_u} | {tgt_c} | {paper.FITS[('pink, damper', 'rig', 0)]:6.2f} |")
+    print(f"{'(paper)':26} | {tgt_u} | {tgt_c} | {paper.FITS[('pink, damper', 'rig', 0)]:6.2f} |")
     with ThreadPoolExecutor(2) as pool:
         for line in pool.map(lambda kv: row(kv[0], kv[1], std), todo):
             print(line, flush=True)
