@@ -80,7 +80,7 @@ def test_dump_coefficients_is_the_board_header(tmp_path):
         "  return memcmp(&b, &c, sizeof b) != 0; }\n")
     core = ROOT / "firmware" / "core"
     srcs = [str(core / f"rig_{m}.c") for m in
-            ("fixed", "pid", "valve", "hydraulic", "friction", "actuator", "sensor", "limits",
+            ("fixed", "pid", "valve", "hydraulic", "actuator", "sensor", "limits",
              "loop")]
     srcs += [str(p) for p in sorted((ROOT / "firmware" / "ports" / "common").glob("*.c"))
              if p.name != "rig_params.c"]
