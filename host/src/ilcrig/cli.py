@@ -61,7 +61,8 @@ _PLUGINS = ("ilcrig.demo",)
 #: Output extensions of each kind of file a command writes.
 SIGNAL_OUT = (".csv", ".npz", ".rsp", ".drv", ".tim")
 JSON_OUT = (".json",)
-#: Whether this run has opened a rig (for the Ctrl-C message).
+#: The rig this run has opened, True while it opens, False before (for the
+#: Ctrl-C message: whether a stop was confirmed, see ``Rig.stop_confirmed``).
 _state: dict[str, Any] = {"rig": False}
 
 

@@ -157,6 +157,8 @@ class PlantEstimate:
         #: Below the band's lower edge, after a play on a rig, the position
         #: loop's DC asymptote (see module doc).
         self.low_asymptote = learn and self.band.lo_hz > 0
+        lo = np.array([self.band.lo_hz])
+        self._p_lo = complex(model.frequency_response(lo)[0]) if self.low_asymptote else 1.0
         self._plays: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
         self._learned: _Learned | None = None
 
@@ -286,8 +288,7 @@ class PlantEstimate:
         if not self.low_asymptote:
             return p
         lo = self.band.lo_hz
-        p_lo = complex(self.model.frequency_response(np.array([lo]))[0])
-        low = 1.0 + (p_lo - 1.0) * f / lo
+        low = 1.0 + (self._p_lo - 1.0) * f / lo
         return np.asarray(np.where(f < lo, low, p), dtype=np.complex128)
 
     def predict(self, drive: ArrayLike) -> NDArray[np.float64]:
