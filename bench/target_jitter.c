@@ -1,10 +1,23 @@
 /* target_jitter.c - real-time mode of the target over a null port, natively:
- * clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC at RATE Hz for SECONDS,
- * the core RUNNING on a self-fed drive, with rigtarget's own real-time set-up
- * (rig_rt.h: SCHED_FIFO at PRIORITY, memory locked, stack prefaulted); prints
- * tick lateness p50/p99/max, the ticks later than THRESHOLD us, and the
- * overrun count (ticks that started more than one period late).
- * usage: target_jitter [SECONDS=30] [RATE=1000] [PRIORITY=80] [THRESHOLD_US=200] */
+ * rigtarget's real-time loop (firmware/ports/linux/rigtarget.c: sleep with
+ * clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC to the next tick, run the
+ * ticks that are due in bursts of at most RIG_RT_MAX_BURST, sleep at least
+ * RIG_RT_MIN_SLEEP_NS when still behind; model time stays nominal) at RATE Hz
+ * for SECONDS, the core RUNNING on a self-fed drive, with rigtarget's own
+ * real-time set-up (rig_rt.h: SCHED_FIFO at PRIORITY, memory locked, stack
+ * prefaulted). Prints two figures:
+ *   wake-ups: the lateness of each return from clock_nanosleep against the
+ *     time asked for, p50/p99/max and the count above THRESHOLD us: what
+ *     cyclictest measures (one sample per sleep; cyclictest, too, skips the
+ *     periods a late wake-up has missed instead of counting each);
+ *   ticks: the lateness of every tick against its nominal time (what
+ *     RIG_COUNTERS reports), which also counts the catch-up ticks after one
+ *     late wake-up: a 5 ms stall makes 5 late ticks but one late wake-up.
+ * With HIST_FILE, also writes the wake-up latencies as cyclictest's --histogram
+ * does (one "us count" line per microsecond up to 10 ms, then its "# Max
+ * Latencies" and "# Histogram Overflows" lines), so bench/rt-compare reads
+ * both the same way.
+ * usage: target_jitter [SECONDS=30] [RATE=1000] [PRIORITY=80] [THRESHOLD_US=200] [HIST_FILE] */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -52,7 +65,8 @@ int main(int argc, char **argv)
     uint64_t threshold_ns = (uint64_t)(argc > 4 ? atol(argv[4]) : 200) * 1000u, above = 0;
     rig_rt_report_t rt;
     uint64_t n = (uint64_t)(secs * rate), k, period = 1000000000u / (uint64_t)rate, next, over = 0;
-    uint64_t *late = malloc(n * sizeof *late);
+    uint64_t *late = malloc(n * sizeof *late), *wake = malloc(n * sizeof *wake);
+    uint64_t nw = 0, wake_above = 0;
     rig_params_t p;
     rig_coeffs_t c;
     char err[256];
@@ -64,7 +78,7 @@ int main(int argc, char **argv)
     rig_params_defaults(&p);
     p.v[RIG_P_RATE_HZ] = (double)rate;
     p.v[RIG_P_HEARTBEAT_MS] = 60000.0;
-    if (!late || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
+    if (!late || !wake || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
     rig_target_init(&g_t, &cfg, &c, &port, 0u);
     rig_rt_setup("target_jitter", prio, -1, &rt);
     {
@@ -78,38 +92,68 @@ int main(int argc, char **argv)
         feed(rig_proto_id(RIG_MSG_COMMAND, 1u), buf, rig_proto_encode_command(rig_proto_id(RIG_MSG_COMMAND, 1u), &cmd, buf));
     }
     next = ns() + period;
-    for (k = 0; k < n; ++k) {
-        struct timespec ts = {(time_t)(next / 1000000000u), (long)(next % 1000000000u)};
+    k = 0;
+    while (k < n) {
+        const uint64_t asked = next > ns() ? next : ns() + RIG_RT_MIN_SLEEP_NS;
+        struct timespec ts = {(time_t)(asked / 1000000000u), (long)(asked % 1000000000u)};
         uint64_t t;
+        unsigned burst = 0u;
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
         t = ns();
-        late[k] = t > next ? t - next : 0;
-        if (late[k] > period) ++over;
-        if (late[k] > threshold_ns) ++above;
-        if ((k & 1u) == 0u) { /* the drive stream: one frame every second tick */
-            rig_proto_stream_t d = {dctr++, seq++, {0, 0}};
-            dctr &= 15u;
-            feed(rig_proto_id(RIG_MSG_DRIVE, 1u), buf, rig_proto_encode_drive(rig_proto_id(RIG_MSG_DRIVE, 1u), &d, buf));
+        wake[nw] = t > asked ? t - asked : 0;
+        if (wake[nw] > threshold_ns) ++wake_above;
+        ++nw;
+        while (k < n && t >= next && burst < RIG_RT_MAX_BURST) {
+            late[k] = t - next;
+            if (late[k] > period) ++over;
+            if (late[k] > threshold_ns) ++above;
+            if ((k & 1u) == 0u) { /* the drive stream: one frame every second tick */
+                rig_proto_stream_t d = {dctr++, seq++, {0, 0}};
+                dctr &= 15u;
+                feed(rig_proto_id(RIG_MSG_DRIVE, 1u), buf,
+                     rig_proto_encode_drive(rig_proto_id(RIG_MSG_DRIVE, 1u), &d, buf));
+            }
+            rig_target_poll(&g_t, (uint32_t)(t / 1000u));
+            rig_target_tick(&g_t, (uint32_t)(t / 1000u), (uint32_t)(late[k] / 1000u));
+            next += period;
+            ++k;
+            ++burst;
+            t = ns();
         }
-        rig_target_poll(&g_t, (uint32_t)(t / 1000u));
-        rig_target_tick(&g_t, (uint32_t)(t / 1000u), (uint32_t)(late[k] / 1000u));
-        next += period;
     }
-    qsort(late, n, sizeof *late, cmp);
+    qsort(wake, nw, sizeof *wake, cmp);
+    if (argc > 5) {
+        FILE *hf = fopen(argv[5], "w");
+        uint64_t i = 0, over_hist = 0;
+        if (!hf) return 1;
+        for (unsigned us = 0; us < 10000u; ++us) {
+            uint64_t cnt = 0;
+            while (i < nw && wake[i] / 1000u == us) { ++cnt; ++i; }
+            fprintf(hf, "%06u %06llu\n", us, (unsigned long long)cnt);
+        }
+        over_hist = nw - i;
+        fprintf(hf, "# Max Latencies: %05llu\n# Histogram Overflows: %05llu\n",
+                (unsigned long long)(wake[nw - 1] / 1000u), (unsigned long long)over_hist);
+        fclose(hf);
+    }
     {
         const rig_target_counters_t *cnt = rig_target_counters(&g_t);
         fprintf(stderr, "counters: underruns %u seq %u counter %u lost %u overflow %u\n",
                 (unsigned)cnt->underruns, (unsigned)cnt->seq_errors, (unsigned)cnt->counter_errors,
                 (unsigned)cnt->lost_frames, (unsigned)cnt->buffer_overflows);
     }
-    printf("real-time %ld s at %ld Hz (null port, native, sched %s %d, memory %s): lateness p50 "
-           "%.1f us, p99 %.1f us, max %.1f us; %llu ticks above %llu us; overruns %llu of %llu "
-           "ticks; state %u faults 0x%02x\n",
+    printf("real-time %ld s at %ld Hz (null port, native, sched %s %d, memory %s, idle %s): wake-ups %llu, "
+           "lateness p50 %.1f us, p99 %.1f us, max %.1f us; %llu wake-ups above %llu us; "
+           "ticks %llu: %llu later than %llu us, %llu more than a period late (caught up); "
+           "state %u faults 0x%02x\n",
            secs, rate, rt.priority > 0 ? "fifo" : "normal", rt.priority,
-           rt.locked ? "locked" : "pageable", late[n / 2] / 1e3, late[(n * 99) / 100] / 1e3,
-           late[n - 1] / 1e3, (unsigned long long)above,
-           (unsigned long long)(threshold_ns / 1000u), (unsigned long long)over,
-           (unsigned long long)n, (unsigned)rig_target_state(&g_t), (unsigned)rig_target_faults(&g_t));
+           rt.locked ? "locked" : "pageable", rt.awake ? "shallow" : "any", (unsigned long long)nw, wake[nw / 2] / 1e3,
+           wake[(nw * 99) / 100] / 1e3, wake[nw - 1] / 1e3, (unsigned long long)wake_above,
+           (unsigned long long)(threshold_ns / 1000u), (unsigned long long)n,
+           (unsigned long long)above, (unsigned long long)(threshold_ns / 1000u),
+           (unsigned long long)over, (unsigned)rig_target_state(&g_t),
+           (unsigned)rig_target_faults(&g_t));
     free(late);
+    free(wake);
     return 0;
 }

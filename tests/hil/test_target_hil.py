@@ -294,11 +294,12 @@ def test_realtime_without_the_right_to_sched_fifo_warns_once_and_runs(vcan, tmp_
 
 
 def test_realtime_with_the_right_runs_sched_fifo(vcan, tmp_path):
-    """As root (CAP_SYS_NICE) the loop runs SCHED_FIFO 80 with memory locked."""
+    """As root (CAP_SYS_NICE, write access to /dev/cpu_dma_latency) the loop runs
+    SCHED_FIFO 80 with memory locked and the CPUs held out of deep idle states."""
     t = Target(vcan[0], node=8, free_run=False, plant_text=plant(), tmp_path=tmp_path,
                extra=["--cpu", "0"])
     try:
-        assert "mode=real-time sched=fifo:80 mem=locked" in t.ready, t.ready
+        assert "mode=real-time sched=fifo:80 mem=locked idle=shallow" in t.ready, t.ready
     finally:
         assert t.stop() == 0
     assert "warning" not in t.proc_stderr, t.proc_stderr

@@ -3,10 +3,13 @@
 #include "rig_rt.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <stdint.h>
 #include <sched.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 static void prefault_stack(void)
 {
@@ -17,11 +20,39 @@ static void prefault_stack(void)
     }
 }
 
+/* The PM QoS request of /dev/cpu_dma_latency holds while its file stays open:
+ * this descriptor is kept for the life of the process (closed at exit). */
+static int g_latency_fd = -1;
+
+static int hold_cpu_awake(const char *prog)
+{
+    const int32_t zero_us = 0;
+    if (g_latency_fd >= 0) {
+        return 1;
+    }
+    g_latency_fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    if (g_latency_fd >= 0 &&
+        write(g_latency_fd, &zero_us, sizeof zero_us) == (ssize_t)sizeof zero_us) {
+        return 1;
+    }
+    fprintf(stderr,
+            "%s: warning: cannot keep the CPUs out of deep idle states (/dev/cpu_dma_latency: "
+            "%s); a wake-up from idle may be late (run as root, or give the user write access "
+            "to /dev/cpu_dma_latency, e.g. with a udev rule)\n",
+            prog, strerror(errno));
+    if (g_latency_fd >= 0) {
+        (void)close(g_latency_fd);
+        g_latency_fd = -1;
+    }
+    return 0;
+}
+
 void rig_rt_setup(const char *prog, int priority, int cpu, rig_rt_report_t *out)
 {
     out->priority = 0;
     out->locked = 0;
     out->cpu = -1;
+    out->awake = hold_cpu_awake(prog);
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
         out->locked = 1;
         prefault_stack();

@@ -1,10 +1,13 @@
 /* rig_rt.h - the real-time set-up of rigtarget's loop, the way Linux control
  * loops do it (cyclictest is the reference): SCHED_FIFO at a priority, all
  * memory locked (mlockall MCL_CURRENT|MCL_FUTURE), the stack prefaulted so the
- * loop never takes a page fault, and optionally the thread pinned to one CPU.
+ * loop never takes a page fault, the CPUs kept out of deep idle states (a
+ * 0 us request on /dev/cpu_dma_latency, held while the process runs, as
+ * cyclictest does by default: waking from a deep C-state costs up to hundreds
+ * of microseconds), and optionally the thread pinned to one CPU.
  *
  * Each step that is not permitted (no rtprio limit or CAP_SYS_NICE, a small
- * RLIMIT_MEMLOCK) gives one warning on stderr naming the step and how to
+ * RLIMIT_MEMLOCK, no write access to /dev/cpu_dma_latency) gives one warning on stderr naming the step and how to
  * permit it, and the loop runs without it: never an error, never silent. */
 #ifndef RIG_RT_H
 #define RIG_RT_H
@@ -26,6 +29,7 @@ typedef struct rig_rt_report {
     int priority; /* in effect: 0 = normal scheduling */
     int locked;   /* memory locked */
     int cpu;      /* pinned to this CPU, or -1 */
+    int awake;    /* /dev/cpu_dma_latency held at 0 us */
 } rig_rt_report_t;
 
 /* Set up the calling thread: `priority` 0 = normal scheduling, 1..99 =

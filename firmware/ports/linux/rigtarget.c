@@ -228,7 +228,7 @@ int main(int argc, char **argv)
     long rt_priority = RIG_RT_DEFAULT_PRIORITY;
     long cpu = -1;
     int rt_given = 0;
-    rig_rt_report_t rt = { 0, 0, -1 };
+    rig_rt_report_t rt = { 0, 0, -1, 0 };
     int opt;
     const char *arg;
     char err[RIG_PARAMS_ERR_LEN];
@@ -360,11 +360,11 @@ int main(int argc, char **argv)
     if (!free_run) {
         rig_rt_setup("rigtarget", (int)rt_priority, (int)cpu, &rt);
     }
-    printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s buffer=%u "
-           "ids=0x%03lx..0x%03lx\n",
+    printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s idle=%s "
+           "buffer=%u ids=0x%03lx..0x%03lx\n",
            channel, node, (unsigned long)coeffs.rate_hz, free_run ? "free-run" : "real-time",
            rt.priority > 0 ? "fifo:" : "normal:", rt.priority, rt.locked ? "locked" : "pageable",
-           (unsigned)RIG_TARGET_BUFFER_SAMPLES,
+           rt.awake ? "shallow" : "any", (unsigned)RIG_TARGET_BUFFER_SAMPLES,
            (unsigned long)rig_proto_id(RIG_MSG_COMMAND, (uint8_t)node),
            (unsigned long)rig_proto_id(RIG_MSG_FORCE, (uint8_t)node));
     fflush(stdout);
