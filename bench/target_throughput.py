@@ -5,7 +5,7 @@ Run under hil/with-vcan (bench/target-bench does):
 
 1. Raw rate: `cangen -g 0 -p 10 -L 8` (no gap, waiting on a full queue,
    8-byte frames) into vcan0 for 10 s, counted by `candump` on the same bus
-   (into a file): frames/s.
+   (into a file): frames/s, just before and just after the play (their mean).
 2. A free-run play of N samples (default 20,000) with ilcrig's own session
    (`ilcrig.session.Rig.play`, the path `ilcrig play` and `correct` take) on
    `build/rigtarget --free-run` with its defaults: the host sends N drive
@@ -63,9 +63,15 @@ def play_samples_per_s(n: int, channel: str = "vcan0") -> tuple[float, float]:
 
 def main() -> int:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 20000
-    raw = raw_frames_per_s()
+    # The raw rate swings with the machine's other work (11 k to 17 k frames/s
+    # minutes apart) far more than a play does: measured just before and just
+    # after the play, and the mean of the two taken.
+    raw_before = raw_frames_per_s()
     rate, dt = play_samples_per_s(n)
-    print(f"raw vcan (cangen -g 0 -p 10 -L 8, counted by candump, 10 s): {raw:.0f} frames/s")
+    raw_after = raw_frames_per_s()
+    raw = (raw_before + raw_after) / 2.0
+    print(f"raw vcan (cangen -g 0 -p 10 -L 8, counted by candump, 10 s): {raw_before:.0f} frames/s "
+          f"before the play, {raw_after:.0f} after, mean {raw:.0f}")
     print(f"free-run play, {n} samples in {dt:.2f} s: {rate:.0f} samples/s each way "
           f"({rate / 2:.0f} drive + {rate / 2:.0f} response frames/s)")
     print(f"share of the raw rate: samples/s / (2 x raw frames/s) = {rate / (2 * raw):.2f} "
