@@ -27,7 +27,7 @@
 #include "rig_valve.h"
 
 /* Largest number of model substeps per control tick: the hydraulic actuator
- * takes h <= 0.15 / w_oil,max (rig_coeffs.c): 29 substeps at 250 Hz for
+ * takes h <= RIG_HYD_H_OMEGA / w_oil,max (0.15, rig_params.h): 29 substeps at 250 Hz for
  * mts850.ini, 74 for a single-rod actuator whose cap end holds 25 cm^3 of oil
  * at the stroke end (an oil column of 440 Hz there). */
 #define RIG_MAX_SUBSTEPS 128u

@@ -183,7 +183,7 @@ static void test_steady_velocity_single_rod(void **state)
 /* Piston held at x0 by a shut valve (zero lap), no friction, no leakage: a
  * small velocity kick rings at w^2 = beta (A1^2/V1 + A2^2/V2) / M with the
  * chamber volumes at x0 (the leapfrog's own frequency error is (w h)^2/24 <
- * 0.1 % at w h <= 0.15). */
+ * 0.1 % at w h <= RIG_HYD_H_OMEGA, 0.15). */
 static void oil_column_at(const char *plant, double x0)
 {
     char extra[256];
@@ -398,7 +398,7 @@ static void test_substep_rule(void **state)
         const double wh_less = rig_hyd_phys_omega_max(&ph) / (rates[i] * (c.substeps - 1.0));
         print_message("mts850.ini at %4u Hz: %2u substeps, w_oil,max h = %.3f\n",
                       (unsigned)rates[i], (unsigned)c.substeps, wh);
-        assert_true(wh <= 0.15 && (c.substeps == 1u || wh_less > 0.15));
+        assert_true(wh <= RIG_HYD_H_OMEGA && (c.substeps == 1u || wh_less > RIG_HYD_H_OMEGA));
     }
 }
 

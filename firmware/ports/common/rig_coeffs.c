@@ -142,7 +142,6 @@ static double phi(double z)
  * h w_oil,max <= RIG_HYD_H_OMEGA (accuracy of the oil column, see
  * docs/plant-physics.md) and h B < 1 (rig_hydraulic.h). 0 if more than
  * RIG_MAX_SUBSTEPS are needed. */
-#define RIG_HYD_H_OMEGA 0.15
 static unsigned hyd_substeps(const rig_hyd_phys_t *ph, double rate, unsigned min_n)
 {
     const double n_w = ceil(rig_hyd_phys_omega_max(ph) / (rate * RIG_HYD_H_OMEGA) - 1e-9);

@@ -20,6 +20,13 @@
 #define RIG_PF_INT      1u /* value must be an integer */
 #define RIG_PF_ZERO_OFF 2u /* 0 is accepted besides [min, max]: "off" / "same as the plant" */
 
+/* The hydraulic actuator's substep rule, h w_oil,max <= RIG_HYD_H_OMEGA
+ * (rig_coeffs.c; why this value: docs/plant-physics.md), and its text for the
+ * parameter table. */
+#define RIG_HYD_H_OMEGA 0.15
+#define RIG_PP_STR(x)   #x
+#define RIG_PP_XSTR(x)  RIG_PP_STR(x)
+
 /* Nano units of rig_ranges.h (the wire's gains) -> engineering units. */
 #define RIG_PP_NANO(n) ((double)(n) / 1e9)
 
@@ -28,7 +35,7 @@
 /* clang-format off */
 #define RIG_PARAM_LIST(X) \
     X(RATE_HZ, "rate_hz", "Hz", 1000, RIG_RATE_HZ_MIN, RIG_RATE_HZ_MAX, RIG_PF_INT, "control and sample tick") \
-    X(SUBSTEPS, "model_substeps", "-", 2, 1, 16, RIG_PF_INT, "plant integration steps per tick; the hydraulic actuator takes at least enough for h <= 0.15 / w_oil,max") \
+    X(SUBSTEPS, "model_substeps", "-", 2, 1, 16, RIG_PF_INT, "plant integration steps per tick; the hydraulic actuator takes at least enough for h <= " RIG_PP_XSTR(RIG_HYD_H_OMEGA) " / w_oil,max") \
     X(KP, "controller.kp", "1/mm", 0.0028, 0, RIG_PP_NANO(RIG_KP_N_MAX), 0u, "proportional gain, valve command per mm") \
     X(KI, "controller.ki", "1/(mm*s)", 0, 0, RIG_PP_NANO(RIG_KI_N_MAX), 0u, "integral gain, valve command per mm*s") \
     X(KD, "controller.kd", "1/(mm/s)", 0, 0, RIG_PP_NANO(RIG_KD_N_MAX), 0u, "derivative gain on the measurement, valve command per mm/s") \
