@@ -7,9 +7,11 @@
  * real-time set-up (rig_rt.h: SCHED_FIFO at PRIORITY, memory locked, stack
  * prefaulted). Prints two figures:
  *   wake-ups: the lateness of each return from clock_nanosleep against the
- *     time asked for, p50/p99/max and the count above THRESHOLD us: what
+ *     tick it slept for, p50/p99/max and the count above THRESHOLD us: what
  *     cyclictest measures (one sample per sleep; cyclictest, too, skips the
- *     periods a late wake-up has missed instead of counting each);
+ *     periods a late wake-up has missed instead of counting each). The short
+ *     sleeps the loop takes while it is still behind after a burst are not
+ *     samples (cyclictest has none; their lateness is in the ticks' figure);
  *   ticks: the lateness of every tick against its nominal time (what
  *     RIG_COUNTERS reports), which also counts the catch-up ticks after one
  *     late wake-up: a 5 ms stall makes 5 late ticks but one late wake-up.
@@ -18,6 +20,7 @@
  * Latencies" and "# Histogram Overflows" lines), so bench/rt-compare reads
  * both the same way.
  * usage: target_jitter [SECONDS=30] [RATE=1000] [PRIORITY=80] [THRESHOLD_US=200] [HIST_FILE] */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -64,7 +67,8 @@ int main(int argc, char **argv)
     int prio = argc > 3 ? atoi(argv[3]) : RIG_RT_DEFAULT_PRIORITY;
     uint64_t threshold_ns = (uint64_t)(argc > 4 ? atol(argv[4]) : 200) * 1000u, above = 0;
     rig_rt_report_t rt;
-    uint64_t n = (uint64_t)(secs * rate), k, period = 1000000000u / (uint64_t)rate, next, over = 0;
+    uint64_t n = (secs > 0 && rate > 0) ? (uint64_t)(secs * rate) : 0u, k,
+             period = 1000000000u / (uint64_t)(rate > 0 ? rate : 1), next, over = 0;
     uint64_t *late = malloc(n * sizeof *late), *wake = malloc(n * sizeof *wake);
     uint64_t nw = 0, wake_above = 0;
     rig_params_t p;
@@ -78,6 +82,10 @@ int main(int argc, char **argv)
     rig_params_defaults(&p);
     p.v[RIG_P_RATE_HZ] = (double)rate;
     p.v[RIG_P_HEARTBEAT_MS] = 60000.0;
+    if (n == 0) {
+        fprintf(stderr, "target_jitter: SECONDS and RATE must give at least one tick\n");
+        return 2;
+    }
     if (!late || !wake || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
     rig_target_init(&g_t, &cfg, &c, &port, 0u);
     rig_rt_setup("target_jitter", prio, -1, &rt);
@@ -94,15 +102,20 @@ int main(int argc, char **argv)
     next = ns() + period;
     k = 0;
     while (k < n) {
-        const uint64_t asked = next > ns() ? next : ns() + RIG_RT_MIN_SLEEP_NS;
+        const uint64_t now = ns();
+        const int behind = next <= now; /* a catch-up sleep, not a tick's wake-up */
+        const uint64_t asked = behind ? now + RIG_RT_MIN_SLEEP_NS : next;
         struct timespec ts = {(time_t)(asked / 1000000000u), (long)(asked % 1000000000u)};
         uint64_t t;
         unsigned burst = 0u;
-        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+        }
         t = ns();
-        wake[nw] = t > asked ? t - asked : 0;
-        if (wake[nw] > threshold_ns) ++wake_above;
-        ++nw;
+        if (!behind && nw < n) {
+            wake[nw] = t > asked ? t - asked : 0;
+            if (wake[nw] > threshold_ns) ++wake_above;
+            ++nw;
+        }
         while (k < n && t >= next && burst < RIG_RT_MAX_BURST) {
             late[k] = t - next;
             if (late[k] > period) ++over;
@@ -122,6 +135,10 @@ int main(int argc, char **argv)
         }
     }
     qsort(wake, nw, sizeof *wake, cmp);
+    if (nw == 0) {
+        fprintf(stderr, "target_jitter: no wake-up on time to measure\n");
+        return 1;
+    }
     if (argc > 5) {
         FILE *hf = fopen(argv[5], "w");
         uint64_t i = 0, over_hist = 0;

@@ -8,6 +8,7 @@ the VM is about 20x slower.
 import io
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -294,12 +295,20 @@ def test_realtime_without_the_right_to_sched_fifo_warns_once_and_runs(vcan, tmp_
 
 
 def test_realtime_with_the_right_runs_sched_fifo(vcan, tmp_path):
-    """As root (CAP_SYS_NICE, write access to /dev/cpu_dma_latency) the loop runs
-    SCHED_FIFO 80 with memory locked and the CPUs held out of deep idle states."""
+    """As root (CAP_SYS_NICE) the loop runs SCHED_FIFO 80 with memory locked, and
+    with write access to /dev/cpu_dma_latency (root has it; a user needs a udev
+    rule) the CPUs are held out of deep idle states; without it, one warning
+    says so and the ready line says idle=any."""
+    can_hold = os.access("/dev/cpu_dma_latency", os.W_OK)
     t = Target(vcan[0], node=8, free_run=False, plant_text=plant(), tmp_path=tmp_path,
                extra=["--cpu", "0"])
     try:
-        assert "mode=real-time sched=fifo:80 mem=locked idle=shallow" in t.ready, t.ready
+        idle = "shallow" if can_hold else "any"
+        assert f"mode=real-time sched=fifo:80 mem=locked idle={idle}" in t.ready, t.ready
     finally:
         assert t.stop() == 0
-    assert "warning" not in t.proc_stderr, t.proc_stderr
+    warnings = [ln for ln in t.proc_stderr.splitlines() if "warning" in ln]
+    if can_hold:
+        assert warnings == [], t.proc_stderr
+    else:
+        assert len(warnings) == 1 and "/dev/cpu_dma_latency" in warnings[0], t.proc_stderr

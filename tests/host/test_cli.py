@@ -7,6 +7,7 @@ exit code.
 from __future__ import annotations
 
 import json
+import time
 import uuid
 
 import numpy as np
@@ -248,6 +249,12 @@ def test_ctrl_c_mid_play_stops_the_target_and_writes_nothing(tmp_path, channel, 
         out = tmp_path / "y.csv"
         rc = cli.main(["play", str(tmp_path / "d.csv"), "-o", str(out), "--interface",
                        "virtual", "--channel", channel, "--timeout", "0.5"])
+        # The session's close sends STOP (DONE -> IDLE) and returns; the fake
+        # target takes it on its own thread, so its state is read once it has
+        # (a loaded machine delays that thread by tens of milliseconds).
+        deadline = time.monotonic() + 2.0
+        while tgt.state != 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
         state, tick = tgt.state, tgt.tick
     finally:
         tgt.close()

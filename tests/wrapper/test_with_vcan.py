@@ -22,7 +22,7 @@ UNLINKED_TMP = ("import tempfile; f = tempfile.TemporaryFile(); f.write(b'x' * 1
 def test_status_streams_cwd_paths_with_spaces_and_tmp(tmp_path):
     """One boot (each costs about 30 s on the VM path) checks the working dir, a
     path with spaces both ways, stdout and stderr apart, vcan0 itself, the
-    guest's /tmp, and the command's own exit status."""
+    guest's /tmp, the virtualenv's share, and the command's own exit status."""
     # A subdirectory of the checkout whose name has a space, as the working dir.
     sub = ROOT / "build" / "with vcan test"
     sub.mkdir(parents=True, exist_ok=True)
@@ -30,6 +30,7 @@ def test_status_streams_cwd_paths_with_spaces_and_tmp(tmp_path):
     try:
         p = run(["sh", "-c", 'cat "in put.txt"; pwd; echo to-stderr >&2; '
                  'candump -n 1 vcan0 & sleep 1; cansend vcan0 123#DEADBEEF; wait; '
+                 'awk \'$1 == "venv" { print "venv-mount", $2, $4 }\' /proc/mounts; '
                  f'python3 -c "{UNLINKED_TMP}"; '
                  'echo made > "out put.txt"; exit 7'], cwd=sub)
         assert p.returncode == 7, p.stderr
@@ -43,6 +44,14 @@ def test_status_streams_cwd_paths_with_spaces_and_tmp(tmp_path):
         assert sum("with-vcan:" in l and ("native" in l or "VM" in l)
                    for l in p.stderr.splitlines()) == 1
         assert (sub / "out put.txt").read_text() == "made\n"
+        # On the VM path the checkout's virtualenv has its own read-only,
+        # cached share at its real path.
+        venv = ROOT / ".venv"
+        if "VM" in p.stderr and venv.is_dir():
+            mounts = [l.split() for l in lines if l.startswith("venv-mount ")]
+            assert len(mounts) == 1, p.stdout
+            assert mounts[0][1] == os.path.realpath(venv)
+            assert "ro" in mounts[0][2].split(",") and "loose" in mounts[0][2].split(","), mounts
     finally:
         shutil.rmtree(sub)
 

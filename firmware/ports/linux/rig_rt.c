@@ -31,15 +31,28 @@ static int hold_cpu_awake(const char *prog)
         return 1;
     }
     g_latency_fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
-    if (g_latency_fd >= 0 &&
-        write(g_latency_fd, &zero_us, sizeof zero_us) == (ssize_t)sizeof zero_us) {
-        return 1;
+    if (g_latency_fd >= 0) {
+        const ssize_t w = write(g_latency_fd, &zero_us, sizeof zero_us);
+        if (w == (ssize_t)sizeof zero_us) {
+            return 1;
+        }
+        if (w >= 0) {
+            errno = EIO; /* a short write */
+        }
     }
-    fprintf(stderr,
-            "%s: warning: cannot keep the CPUs out of deep idle states (/dev/cpu_dma_latency: "
-            "%s); a wake-up from idle may be late (run as root, or give the user write access "
-            "to /dev/cpu_dma_latency, e.g. with a udev rule)\n",
-            prog, strerror(errno));
+    if (errno == ENOENT) {
+        fprintf(stderr,
+                "%s: warning: /dev/cpu_dma_latency is missing (a kernel without PM QoS, or a "
+                "container without the device); a wake-up from a deep idle state may be late\n",
+                prog);
+    } else {
+        fprintf(stderr,
+                "%s: warning: cannot keep the CPUs out of deep idle states "
+                "(/dev/cpu_dma_latency: %s); a wake-up from idle may be late (run as root, or "
+                "give the user write access to /dev/cpu_dma_latency with a udev rule: "
+                "capabilities do not grant it)\n",
+                prog, strerror(errno));
+    }
     if (g_latency_fd >= 0) {
         (void)close(g_latency_fd);
         g_latency_fd = -1;
@@ -52,7 +65,7 @@ void rig_rt_setup(const char *prog, int priority, int cpu, rig_rt_report_t *out)
     out->priority = 0;
     out->locked = 0;
     out->cpu = -1;
-    out->awake = hold_cpu_awake(prog);
+    out->awake = 0;
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
         out->locked = 1;
         prefault_stack();
@@ -72,6 +85,11 @@ void rig_rt_setup(const char *prog, int priority, int cpu, rig_rt_report_t *out)
             fprintf(stderr, "%s: warning: cannot pin to CPU %d (sched_setaffinity: %s)\n", prog,
                     cpu, strerror(errno));
         }
+    }
+    if (priority > 0) {
+        /* with real-time scheduling asked for only: the hold keeps every CPU
+         * out of deep idle states (more power) for as long as the loop runs */
+        out->awake = hold_cpu_awake(prog);
     }
     if (priority > 0) {
         struct sched_param sp;

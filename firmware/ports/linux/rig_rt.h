@@ -1,10 +1,11 @@
 /* rig_rt.h - the real-time set-up of rigtarget's loop, the way Linux control
  * loops do it (cyclictest is the reference): SCHED_FIFO at a priority, all
  * memory locked (mlockall MCL_CURRENT|MCL_FUTURE), the stack prefaulted so the
- * loop never takes a page fault, the CPUs kept out of deep idle states (a
- * 0 us request on /dev/cpu_dma_latency, held while the process runs, as
- * cyclictest does by default: waking from a deep C-state costs up to hundreds
- * of microseconds), and optionally the thread pinned to one CPU.
+ * loop never takes a page fault, the CPUs kept out of deep idle states when a
+ * SCHED_FIFO priority is asked for (a 0 us request on /dev/cpu_dma_latency,
+ * held while the process runs, as cyclictest does by default: waking from a
+ * deep C-state costs up to hundreds of microseconds; it costs power), and
+ * optionally the thread pinned to one CPU.
  *
  * Each step that is not permitted (no rtprio limit or CAP_SYS_NICE, a small
  * RLIMIT_MEMLOCK, no write access to /dev/cpu_dma_latency) gives one warning on stderr naming the step and how to
