@@ -27,6 +27,43 @@ HOST_MSGS = ("RIG_COMMAND", "RIG_HEARTBEAT", "RIG_PARAM_REQUEST", "RIG_DRIVE")
 STATES = {0: "IDLE", 1: "ARMED", 2: "RUNNING", 3: "DONE", 4: "FAULT"}
 
 
+def _fast_decoder(name: str):
+    """A decoder of message `name` built from its DBC signals (little-endian,
+    unmultiplexed): cantools' decode costs about a millisecond a frame in the
+    with-vcan VM, and the 500 response frames a second of a real-time play then
+    pile up behind the receive thread on a loaded machine. Checked against
+    cantools' decode on random payloads here, at import."""
+    msg = DB.get_message_by_name(name)
+    fields = []
+    for sig in msg.signals:
+        assert sig.byte_order == "little_endian" and not sig.multiplexer_ids, sig
+        as_int = sig.scale == 1 and sig.offset == 0 and isinstance(sig.scale, int)
+        fields.append((sig.name, sig.start, (1 << sig.length) - 1, sig.length, sig.is_signed,
+                       sig.scale, sig.offset, as_int))
+
+    def decode(data: bytes) -> dict:
+        raw = int.from_bytes(data, "little")
+        out = {}
+        for nm, start, mask, length, signed, scale, offset, as_int in fields:
+            v = (raw >> start) & mask
+            if signed and v >> (length - 1):
+                v -= 1 << length
+            out[nm] = v if as_int else v * scale + offset
+        return out
+
+    rng = __import__("random").Random(7)
+    for _ in range(64):
+        data = bytes(rng.randrange(256) for _ in range(msg.length))
+        want = msg.decode(data, decode_choices=False)
+        got = decode(data)
+        assert got.keys() == want.keys() and all(
+            abs(got[k] - want[k]) < 1e-9 for k in want), (name, got, want)
+    return decode
+
+
+_FAST = {n: _fast_decoder(n) for n in ("RIG_RESPONSE", "RIG_STATUS")}
+
+
 def _crc_table() -> list[int]:
     t = []
     for i in range(256):
@@ -162,7 +199,8 @@ class Host:
                 with self.lock:
                     self.frames.append((msg.name, {}, m))
                 continue
-            d = msg.decode(bytes(m.data), decode_choices=False)
+            fast = _FAST.get(msg.name)
+            d = fast(bytes(m.data)) if fast else msg.decode(bytes(m.data), decode_choices=False)
             with self.lock:
                 self.frames.append((msg.name, d, m))
                 if msg.name == "RIG_STATUS":
@@ -215,23 +253,32 @@ class Host:
         self.send("RIG_PARAM_REQUEST", OP={"WRITE": 1, "READ": 2}[op], PARAM_ID=pid, **{name: value})
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            with self.lock:
-                for n, d, _ in self.frames[n0:]:
-                    if n == "RIG_PARAM_ACK" and d["PARAM_ID"] == pid:
-                        return d
+            new, n0 = self._new_frames(n0)
+            for n, d, _ in new:
+                if n == "RIG_PARAM_ACK" and d["PARAM_ID"] == pid:
+                    return d
             time.sleep(0.01)
         raise AssertionError(f"no RIG_PARAM_ACK for {name}")
 
     # ------------------------------------------------------------ waits
+    def _new_frames(self, n0: int) -> tuple[list, int]:
+        """The frames received since index n0 (a copy taken under the lock) and
+        the index reached. Each wait looks at every frame once: rescanning all
+        frames since the wait began, under the lock, at every poll grew with the
+        play and starved the receive thread in the VM."""
+        with self.lock:
+            end = len(self.frames)
+            return self.frames[n0:end], end
+
     def wait_status(self, pred, timeout: float = 20.0, fresh: bool = True) -> dict:
         with self.lock:
             n0 = len(self.frames) if fresh else 0
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            with self.lock:
-                for n, d, _ in self.frames[n0:]:
-                    if n == "RIG_STATUS" and pred(d):
-                        return d
+            new, n0 = self._new_frames(n0)
+            for n, d, _ in new:
+                if n == "RIG_STATUS" and pred(d):
+                    return d
             time.sleep(0.02)
         raise AssertionError(f"status condition not met within {timeout} s; last {self.status}")
 
@@ -251,11 +298,11 @@ class Host:
         with self.lock:
             n0 = len(self.frames)
         deadline = time.monotonic() + timeout
+        counters = DB.get_message_by_name("RIG_COUNTERS")
+        pages = {}
         while time.monotonic() < deadline:
-            with self.lock:
-                raw = [m for n, _, m in self.frames[n0:] if n == "RIG_COUNTERS"]
-            counters = DB.get_message_by_name("RIG_COUNTERS")
-            pages = {}
+            new, n0 = self._new_frames(n0)
+            raw = [m for n, _, m in new if n == "RIG_COUNTERS"]
             for m in raw:
                 d = counters.decode(bytes(m.data), decode_choices=False)
                 pages[d["PAGE"]] = d
