@@ -69,7 +69,7 @@ int main(int argc, char **argv)
     rig_rt_report_t rt;
     uint64_t n = (secs > 0 && rate > 0) ? (uint64_t)(secs * rate) : 0u, k,
              period = 1000000000u / (uint64_t)(rate > 0 ? rate : 1), next, over = 0;
-    uint64_t *late = malloc(n * sizeof *late), *wake = malloc(n * sizeof *wake);
+    uint64_t *wake = malloc(n * sizeof *wake);
     uint64_t nw = 0, wake_above = 0;
     rig_params_t p;
     rig_coeffs_t c;
@@ -86,7 +86,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "target_jitter: SECONDS and RATE must give at least one tick\n");
         return 2;
     }
-    if (!late || !wake || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
+    if (!wake || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
     rig_target_init(&g_t, &cfg, &c, &port, 0u);
     rig_rt_setup("target_jitter", prio, -1, &rt);
     {
@@ -117,9 +117,9 @@ int main(int argc, char **argv)
             ++nw;
         }
         while (k < n && t >= next && burst < RIG_RT_MAX_BURST) {
-            late[k] = t - next;
-            if (late[k] > period) ++over;
-            if (late[k] > threshold_ns) ++above;
+            const uint64_t late = t - next;
+            if (late > period) ++over;
+            if (late > threshold_ns) ++above;
             if ((k & 1u) == 0u) { /* the drive stream: one frame every second tick */
                 rig_proto_stream_t d = {dctr++, seq++, {0, 0}};
                 dctr &= 15u;
@@ -127,7 +127,7 @@ int main(int argc, char **argv)
                      rig_proto_encode_drive(rig_proto_id(RIG_MSG_DRIVE, 1u), &d, buf));
             }
             rig_target_poll(&g_t, (uint32_t)(t / 1000u));
-            rig_target_tick(&g_t, (uint32_t)(t / 1000u), (uint32_t)(late[k] / 1000u));
+            rig_target_tick(&g_t, (uint32_t)(t / 1000u), (uint32_t)(late / 1000u));
             next += period;
             ++k;
             ++burst;
@@ -170,7 +170,6 @@ int main(int argc, char **argv)
            (unsigned long long)above, (unsigned long long)(threshold_ns / 1000u),
            (unsigned long long)over, (unsigned)rig_target_state(&g_t),
            (unsigned)rig_target_faults(&g_t));
-    free(late);
     free(wake);
     return 0;
 }

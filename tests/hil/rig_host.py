@@ -27,43 +27,6 @@ HOST_MSGS = ("RIG_COMMAND", "RIG_HEARTBEAT", "RIG_PARAM_REQUEST", "RIG_DRIVE")
 STATES = {0: "IDLE", 1: "ARMED", 2: "RUNNING", 3: "DONE", 4: "FAULT"}
 
 
-def _fast_decoder(name: str):
-    """A decoder of message `name` built from its DBC signals (little-endian,
-    unmultiplexed): cantools' decode costs about a millisecond a frame in the
-    with-vcan VM, and the 500 response frames a second of a real-time play then
-    pile up behind the receive thread on a loaded machine. Checked against
-    cantools' decode on random payloads here, at import."""
-    msg = DB.get_message_by_name(name)
-    fields = []
-    for sig in msg.signals:
-        assert sig.byte_order == "little_endian" and not sig.multiplexer_ids, sig
-        as_int = sig.scale == 1 and sig.offset == 0 and isinstance(sig.scale, int)
-        fields.append((sig.name, sig.start, (1 << sig.length) - 1, sig.length, sig.is_signed,
-                       sig.scale, sig.offset, as_int))
-
-    def decode(data: bytes) -> dict:
-        raw = int.from_bytes(data, "little")
-        out = {}
-        for nm, start, mask, length, signed, scale, offset, as_int in fields:
-            v = (raw >> start) & mask
-            if signed and v >> (length - 1):
-                v -= 1 << length
-            out[nm] = v if as_int else v * scale + offset
-        return out
-
-    rng = __import__("random").Random(7)
-    for _ in range(64):
-        data = bytes(rng.randrange(256) for _ in range(msg.length))
-        want = msg.decode(data, decode_choices=False)
-        got = decode(data)
-        assert got.keys() == want.keys() and all(
-            abs(got[k] - want[k]) < 1e-9 for k in want), (name, got, want)
-    return decode
-
-
-_FAST = {n: _fast_decoder(n) for n in ("RIG_RESPONSE", "RIG_STATUS")}
-
-
 def _crc_table() -> list[int]:
     t = []
     for i in range(256):
@@ -199,8 +162,7 @@ class Host:
                 with self.lock:
                     self.frames.append((msg.name, {}, m))
                 continue
-            fast = _FAST.get(msg.name)
-            d = fast(bytes(m.data)) if fast else msg.decode(bytes(m.data), decode_choices=False)
+            d = msg.decode(bytes(m.data), decode_choices=False)
             with self.lock:
                 self.frames.append((msg.name, d, m))
                 if msg.name == "RIG_STATUS":
