@@ -28,7 +28,7 @@
 // writes them), at 250, 1000 and 5000 Hz; fit >= 99.99 % required, the
 // maximum error stated in Q16.16 LSBs.
 #include <Eigen/Dense>
-#include <unsupported/Eigen/MatrixFunctions>
+#include <unsupported/Eigen/MatrixFunctions> // exp() of the ZOH
 
 #include <cmath>
 #include <cstdio>
@@ -53,6 +53,7 @@ struct Model {
     unsigned sub;
     bool oil, stops, spec;
     double wo, c[2], knee, ratio;
+    Mat A; // continuous-time state matrix (s^-1)
     Mat Ad;
     Vec Bd;
 };
@@ -94,6 +95,7 @@ Model build(const rig_params_t &p)
         aug(5, 0) = -m.vmax / (m.tau * m.wo);
         aug(5, 2) = 1.0 / (m.tau * m.wo);
     }
+    m.A = aug.topLeftCorner<N, N>();
     const Eigen::Matrix<double, N + 1, N + 1> e = (aug * m.h).exp();
     m.Ad = e.topLeftCorner<N, N>();
     m.Bd = e.topRightCorner<N, 1>();
@@ -482,6 +484,29 @@ int compare(const char *plant, const char *name, const rig_coeffs_t &c, const Re
 }
 
 // Forward Euler I + A h versus exact ZOH at an accepted corner of the ranges.
+// Spectral radius by Gelfand's formula, rho(M) = lim ||M^k||^(1/k), with
+// k = 2^60 reached by repeated squaring (each square renormalised, its log
+// scale carried): exact to ~1e-15 relative for these 6 x 6 matrices. It
+// replaces Eigen's eigenvalues() and a matrix log of Ad, about 2 min of
+// compile; forward Euler now steps the model's own A (the log's principal
+// branch aliased the 2 kHz oil pole at 250 Hz: radius 12.3 for 50.2).
+double spectral_radius(const Mat &m)
+{
+    Mat p = m;
+    double log_scale = 0.0; // p * exp(log_scale) = M^(2^k), per 2^k
+    double inv_k = 1.0;
+    for (int k = 0; k < 60; ++k) {
+        const double s = p.cwiseAbs().maxCoeff();
+        if (s == 0.0) {
+            return 0.0; // nilpotent
+        }
+        log_scale += std::log(s) * inv_k;
+        p = (p / s) * (p / s);
+        inv_k *= 0.5;
+    }
+    return std::exp(log_scale + std::log(p.cwiseAbs().maxCoeff()) * inv_k);
+}
+
 int euler_check()
 {
     rig_params_t p;
@@ -491,16 +516,14 @@ int euler_check()
     p.v[RIG_P_VALVE_HZ] = 1000;
     p.v[RIG_P_OIL_HZ] = 2000;
     const Model m = build(p);
-    Mat a = Mat::Zero(); // continuous A back from the ZOH: log of Ad
-    a = m.Ad.log() / m.h;
-    const Mat fe = Mat::Identity() + a * m.h;
-    const double rho_fe = fe.eigenvalues().cwiseAbs().maxCoeff();
+    const Mat fe = Mat::Identity() + m.A * m.h;
+    const double rho_fe = spectral_radius(fe);
     Mat ad = m.Ad;
     ad(3, 3) = 0.0; // drop the pure integrator x (eigenvalue 1 in both)
     Mat fe2 = fe;
     fe2(3, 3) = 0.0;
-    const double rho_zoh = ad.eigenvalues().cwiseAbs().maxCoeff();
-    const double rho_fe2 = fe2.eigenvalues().cwiseAbs().maxCoeff();
+    const double rho_zoh = spectral_radius(ad);
+    const double rho_fe2 = spectral_radius(fe2);
     std::printf("250 Hz x 1 substep, valve 1 kHz, oil 2 kHz: spectral radius forward Euler %.3g, "
                 "exact ZOH %.6f (x integrator excluded; with it FE %.3g)\n",
                 rho_fe2, rho_zoh, rho_fe);
