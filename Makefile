@@ -10,7 +10,7 @@ PY    := .venv/bin/python
 BUILD := build
 HIL_TIMEOUT_S ?= 2400
 
-.PHONY: all build setup test test-c test-host test-hil demo bench clean
+.PHONY: all build setup setup-then-build setup-rest test test-c test-host test-hil demo bench clean
 
 all: build
 
@@ -19,10 +19,19 @@ setup:
 
 build:
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-	@cmake --build $(BUILD) -j2
+	@MAKEFLAGS= cmake --build $(BUILD) -j2
 
-test: setup
-	@$(MAKE) --no-print-directory build
+# `make setup`, then `make build`, with the build beside the venv and VM image
+# steps (it needs only the apt packages; the venv is mostly download): the
+# output of each is held and printed whole when it ends.
+setup-then-build:
+	@scripts/setup.sh apt
+	@$(MAKE) --no-print-directory -j2 --output-sync=target setup-rest build
+
+setup-rest:
+	@scripts/setup.sh venv vm
+
+test: setup-then-build
 	@scripts/run-tests
 
 test-c: build
@@ -34,8 +43,7 @@ test-host:
 test-hil: build
 	@hil/with-vcan --timeout $(HIL_TIMEOUT_S) $(PY) -m pytest tests/hil
 
-demo: setup
-	@$(MAKE) --no-print-directory build
+demo: setup-then-build
 	@scripts/demo
 
 bench: setup build

@@ -2,6 +2,9 @@
 # make setup: idempotent installation of everything ilcrig's build and tests need
 # on a fresh Debian 12 machine. Each step checks first and does nothing when its
 # work is already done, so a second run takes a few seconds and changes nothing.
+# Usage: scripts/setup.sh [apt] [venv] [vm]   (no argument: all three, in order;
+# `make test` and `make demo` run apt first, then venv and vm beside the build,
+# which needs only the apt packages)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 top=$(pwd)
@@ -10,9 +13,15 @@ step() { printf 'setup: %s\n' "$*" >&2; }
 fail() { printf 'setup: FAILED at step "%s"\n' "$current" >&2; exit 1; }
 current=start
 trap fail ERR
+steps=" ${*:-apt venv vm} "
+for a in $steps; do
+  case $a in apt|venv|vm) ;; *) printf 'setup: unknown step "%s" (apt, venv, vm)\n' "$a" >&2; exit 2;; esac
+done
+want() { [[ $steps == *" $1 "* ]]; }
 
 # ---------------------------------------------------------------- apt packages
 current="apt packages"
+if want apt; then
 APT_PACKAGES=(
   build-essential cmake pkg-config git
   libcmocka-dev libeigen3-dev can-utils iproute2
@@ -31,12 +40,13 @@ if ((${#missing[@]})); then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+fi
 
 # ---------------------------------------------------------------- virtualenv
 current="python virtualenv (.venv)"
 PY=${PYTHON:-python3}
 stamp_in=$(cat host/pyproject.toml host/constraints.txt | sha256sum | cut -c1-16)
-if [ ! -x .venv/bin/python ] || [ "$(cat .venv/.ilcrig-stamp 2>/dev/null)" != "$stamp_in" ]; then
+if want venv && { [ ! -x .venv/bin/python ] || [ "$(cat .venv/.ilcrig-stamp 2>/dev/null)" != "$stamp_in" ]; }; then
   step "creating .venv with pinned dependencies (host/constraints.txt)"
   [ -x .venv/bin/python ] || "$PY" -m venv .venv
   .venv/bin/python -m pip install -q --upgrade pip >/dev/null
@@ -46,6 +56,6 @@ fi
 
 # ---------------------------------------------------------------- VM image for vcan
 current="vcan VM image (kernel + initramfs)"
-hil/vm/build-image >/dev/null
+if want vm; then hil/vm/build-image >/dev/null; fi
 
-step "ok"
+step "ok ($(echo $steps))"
