@@ -119,9 +119,11 @@ def test_below_the_band_a_rig_play_uses_the_position_loops_dc_asymptote(ident):
     """A band from 5 Hz, and a rig whose response below 0.5 Hz is not coherent
     with its drive (a slow wander, as seal friction and flow asymmetry give):
     after one play the estimate there is the loop's asymptote, 1 at DC, meeting
-    the model at the band's edge, and the rig's slow error is corrected. Plays
-    on the model itself (``learn=False``) and the estimate before any play stay
-    as they were."""
+    the model at the band's edge (the model's shape, its gain pulled to 1; the
+    straight line for a model whose static gain is far from 1), and the rig's
+    slow error is corrected. Plays on the model itself (``learn=False``) and
+    the estimate before any play stay as they were, unless the asymptote is
+    asked for from the start (``low_asymptote=True``, the model iterations)."""
     _, _, model = ident
     narrow = Band(5.0, 100.0)
     r = signals.pink_noise(RATE, 10.0, band_hz=(0.5, 40.0), rms_mm=2.0, taper_s=0.5, seed=5)
@@ -135,12 +137,20 @@ def test_below_the_band_a_rig_play_uses_the_position_loops_dc_asymptote(ident):
     assert est.weight(np.array([1.0]))[0] == 0.0  # nothing played yet
     est.add_play(r, rig(r))
     assert est.weight(np.array([0.0, 0.3, 1.0, 4.0])).tolist() == [1.0, 1.0, 1.0, 1.0]
-    p_lo = model.frequency_response(np.array([5.0]))[0]
+    p0, p03, p_lo = model.frequency_response(np.array([0.0, 0.3, 5.0]))
     low = est.response(np.array([0.0, 0.3]))
-    np.testing.assert_allclose(low, [1.0, 1 + (p_lo - 1) * 0.3 / 5.0], atol=1e-9)
+    np.testing.assert_allclose(low, [1.0, p03 * (1 + (1 / p0 - 1) * (1 - 0.3 / 5.0))], atol=1e-9)
     frozen = PlantEstimate(model, narrow, learn=False)
     frozen.add_play(r, rig(r))
     assert frozen.weight(np.array([1.0]))[0] == 0.0
+    from_start = PlantEstimate(model, narrow, learn=False, low_asymptote=True)
+    assert from_start.weight(np.array([0.0, 1.0, 4.0])).tolist() == [1.0, 1.0, 1.0]
+    np.testing.assert_allclose(from_start.response(np.array([0.0, 0.3])), low, atol=1e-9)
+    # a model whose static gain is far from 1 (0.4): the straight line to its edge
+    off = arx.ArxModel(a=model.a, b=0.4 * model.b, nk=model.nk, rate_hz=RATE)
+    far = PlantEstimate(off, narrow, learn=False, low_asymptote=True)
+    np.testing.assert_allclose(far.response(np.array([0.0, 0.3])),
+                               [1.0, 1 + (0.4 * p_lo - 1) * 0.3 / 5.0], atol=1e-9)
 
     corr = ilc.Corrector(r, model, band=narrow)
     u = ilc.iterate(r, model.simulate, model, band=narrow, model_update=False).drive  # rig 0

@@ -19,9 +19,7 @@ Asserted (the issue's calibration bounds):
 - ilcrig with its own defaults (workflow.fit_model on the built-in
   identification multisine at the multisine's level, workflow.run_correction
   with the rig as the plant) beats the paper on each of the four cases:
-  rig 0 >= the paper's corrected fit (a strict xfail on multisine, pink and
-  pink with the damper, where it is not: see _RIG0_BELOW_PAPER), and by
-  rig 3 >= 99.5 %.
+  rig 0 >= the paper's corrected fit, and by rig 3 >= 99.5 %.
 
 The +-3 bounds of the corrected row are the issue's "if a plausible set
 allows it": docs/calibration.md gives the measured gap; they are printed,
@@ -118,19 +116,7 @@ def test_corrected_plays_within_the_rig_capacity(table):
         assert s <= 1.0, f"{case}: peak spool {s:.3f} of its limit"
 
 
-# ilcrig's first rig play is below the paper's one correction on these three
-# (measured 2026-12-16: multisine 96.24 vs 96.72, pink 95.51 vs 96.69, pink
-# with the damper 94.16 vs 96.49 %): its default model (the built-in
-# identification multisine, the trusted band and coherence cut of the robust
-# correction) corrects less of the underlapped valve's null than the paper's
-# full-band inverse of a model identified on the multisine reference itself.
-_RIG0_BELOW_PAPER = pytest.mark.xfail(
-    strict=True, reason="issue 13: ilcrig's rig 0 below the paper's corrected fit on the "
-    "calibrated rig (the default model's trusted band; docs/calibration.md)")
-
-
-@pytest.mark.parametrize("case", [
-    pytest.param(c, marks=_RIG0_BELOW_PAPER) if c != "road" else c for c in CASES])
+@pytest.mark.parametrize("case", list(CASES))
 def test_ilcrig_rig_0_at_least_the_paper(table, case):
     _, cor, _, rig = table[case]
     assert rig[0] >= cor, f"{case}: rig 0 {rig[0]:.2f} % < the paper's {cor:.2f} %"

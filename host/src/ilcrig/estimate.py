@@ -37,14 +37,22 @@ play of a drive ``u`` with response ``y`` (both shape ``(n,)``, mm) on the rig,
   do not excite the rig coherently either, the estimate is the position
   loop's low-frequency asymptote: a position loop tracks a constant, so its
   response is 1 at DC, and it meets the model at the band's lower edge
-  ``lo``: ``P(f) = 1 + (P_arx(lo) - 1) f / lo`` for ``f < lo``. That is
-  what corrects the slow error of a rig whose identification is incoherent
-  at low frequency (seal friction and the flow asymmetry of a single-rod
-  actuator make a small identification multisine wander there), where the
-  ARX model itself is wrong. It applies only to plays on a rig
-  (``learn=True``), from the first play on: the model-corrected drive
-  (``rig 0``) is left as it was below the band, so it is never made worse
-  there, and the first rig play shows what the error there is.
+  ``lo``. When the model's static gain ``P_arx(0)`` is within
+  :data:`STATIC_GAIN_PULL` (20 %) of 1, the asymptote keeps the model's own
+  shape (its lag, identified from the whole record) and pulls its gain to 1
+  at DC, ``P(f) = P_arx(f) (1 + (1 / P_arx(0) - 1) (1 - f / lo))``; else it
+  is the straight line ``P(f) = 1 + (P_arx(lo) - 1) f / lo``. That is what
+  corrects the slow error of a rig whose identification is incoherent at
+  low frequency (seal friction and the flow asymmetry of a single-rod
+  actuator make a small identification multisine wander there; an
+  underlapped valve's null makes its gain depend on the amplitude), where
+  the ARX model itself is not trusted. On a rig (``learn=True``) it applies
+  from the first play on; the model iterations of
+  :func:`ilcrig.workflow.run_correction` iterate on it from the start
+  (``learn=False, low_asymptote=True``, :meth:`PlantEstimate.simulate`), so
+  the model-corrected drive (``rig 0``) corrects the low band too: on the
+  calibrated hydraulic rig (docs/calibration.md) leaving it as it was cost
+  rig 0 up to 2.5 points there.
 
 So the estimate a correction inverts is always the best one the data and the
 physics of a position loop support; the correction band of a rig play
@@ -74,6 +82,7 @@ __all__ = [
     "EXCITATION_DB",
     "FORGET",
     "SMOOTH_REL",
+    "STATIC_GAIN_PULL",
     "PlantEstimate",
     "model_band",
 ]
@@ -88,6 +97,9 @@ SMOOTH_REL = 0.04
 EXCITATION_DB = -80.0
 #: Smallest coherence of the plays' FRF that counts.
 COHERENCE_MIN = 0.9
+#: Below the band, a model whose static gain is within this of 1 keeps its
+#: shape, its gain pulled to 1 at DC; else the straight-line asymptote.
+STATIC_GAIN_PULL = 0.2
 
 
 def model_band(model: ArxModel) -> Band:
@@ -143,9 +155,21 @@ class PlantEstimate:
     learn : bool, optional
         Refine from plays (:meth:`add_play`); False keeps the model as it is
         (plays on the model itself teach nothing).
+    low_asymptote : bool, optional
+        Below the band's lower edge, the position loop's DC asymptote (see
+        module doc). Default `learn`: on a rig, from the first play on. True
+        with ``learn=False``: from the start, for the model iterations
+        (:meth:`simulate` is then the model they iterate on).
     """
 
-    def __init__(self, model: ArxModel, band: Band | None = None, *, learn: bool = True) -> None:
+    def __init__(
+        self,
+        model: ArxModel,
+        band: Band | None = None,
+        *,
+        learn: bool = True,
+        low_asymptote: bool | None = None,
+    ) -> None:
         if not isinstance(model, ArxModel):
             raise InputTypeError(f"model must be an ArxModel, got {type(model).__name__}")
         if band is not None and not isinstance(band, Band):
@@ -156,9 +180,11 @@ class PlantEstimate:
         self.learn = learn
         #: Below the band's lower edge, after a play on a rig, the position
         #: loop's DC asymptote (see module doc).
-        self.low_asymptote = learn and self.band.lo_hz > 0
+        asym = learn if low_asymptote is None else bool(low_asymptote)
+        self.low_asymptote = asym and self.band.lo_hz > 0
         lo = np.array([self.band.lo_hz])
         self._p_lo = complex(model.frequency_response(lo)[0]) if self.low_asymptote else 1.0
+        self._p_dc = complex(model.frequency_response(np.array([0.0]))[0])
         self._plays: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
         self._learned: _Learned | None = None
 
@@ -247,7 +273,7 @@ class PlantEstimate:
         """
         f = np.abs(np.atleast_1d(np.asarray(f_hz, dtype=np.float64)))
         w = self.band.weight(f)
-        if self.low_asymptote and self._plays:
+        if self._asymptote_active:
             w = np.where(f < self.band.lo_hz, 1.0, w)
         if self._learned is not None:
             w = np.maximum(w, self._learned_at(f)[2])
@@ -268,10 +294,12 @@ class PlantEstimate:
         """
         f = np.abs(np.atleast_1d(np.asarray(f_hz, dtype=np.float64)))
         p = self.model.frequency_response(f)
-        if self._learned is None:
-            return p
-        g, var, w = self._learned_at(f)
         inside = self.band.weight(f)
+        if self._learned is None:
+            if not self._asymptote_active:
+                return p
+            return np.asarray(inside * p + (1 - inside) * self._outside(f, p), np.complex128)
+        g, var, w = self._learned_at(f)
         with np.errstate(divide="ignore", invalid="ignore"):
             rho = np.where(np.abs(p) > 0, g / p, 1.0)
             d2 = np.abs(rho - 1) ** 2
@@ -283,12 +311,36 @@ class PlantEstimate:
         out = np.where(w > 0, g, self._outside(f, p))
         return np.asarray(inside * inner + (1 - inside) * out, dtype=np.complex128)
 
+    @property
+    def _asymptote_active(self) -> bool:
+        """The DC asymptote applies now: on a rig after a play, on the model from the start."""
+        return self.low_asymptote and (bool(self._plays) or not self.learn)
+
+    def simulate(self, drive: ArrayLike) -> NDArray[np.float64]:
+        """The estimate's own response to `drive`, without the plays (the model iterations').
+
+        Parameters
+        ----------
+        drive : array_like, shape (n,)
+            mm.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            mm: :meth:`response` applied to `drive` (:meth:`filter`).
+        """
+        return self.filter(_checks.signal(drive, "drive"), self.response)
+
     def _outside(self, f: NDArray[np.float64], p: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """`p` (the model at `f`), below the band's lower edge the DC asymptote."""
         if not self.low_asymptote:
             return p
         lo = self.band.lo_hz
-        low = 1.0 + (self._p_lo - 1.0) * f / lo
+        x = f / lo
+        if abs(self._p_dc - 1.0) <= STATIC_GAIN_PULL:  # the model's shape, 1 at DC
+            low = p * (1.0 + (1.0 / self._p_dc - 1.0) * (1.0 - x))
+        else:
+            low = 1.0 + (self._p_lo - 1.0) * x
         return np.asarray(np.where(f < lo, low, p), dtype=np.complex128)
 
     def predict(self, drive: ArrayLike) -> NDArray[np.float64]:

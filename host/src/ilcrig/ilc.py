@@ -274,6 +274,9 @@ class Corrector:
     max_change : float or None, optional
         Largest update rms as a fraction of the drive's rms (:data:`MAX_CHANGE`);
         None: no limit (for iterations on the model itself).
+    low_asymptote : bool, optional
+        The estimate's DC asymptote below the band
+        (:class:`ilcrig.estimate.PlantEstimate`); default `learn`.
     """
 
     def __init__(
@@ -286,6 +289,7 @@ class Corrector:
         band: Band | None = None,
         learn: bool = True,
         max_change: float | None = MAX_CHANGE,
+        low_asymptote: bool | None = None,
     ) -> None:
         _model(model, "model")
         self.reference = _checks.signal(reference, "reference", min_len=8)
@@ -303,7 +307,7 @@ class Corrector:
             q_def if q_cutoff_hz is None else _checks.positive(q_cutoff_hz, "q_cutoff_hz")
         )
         self.max_change = None if max_change is None else _checks.positive(max_change, "max_change")
-        self.estimate = PlantEstimate(model, band, learn=learn)
+        self.estimate = PlantEstimate(model, band, learn=learn, low_asymptote=low_asymptote)
         self.drives: list[NDArray[np.float64]] = []
         self.responses: list[NDArray[np.float64]] = []
         self.levels: list[float] = []
@@ -467,6 +471,7 @@ def iterate(
     model_update: bool = True,
     first_play_level: float = 1.0,
     max_change: float | None = MAX_CHANGE,
+    low_asymptote: bool | None = None,
     on_play: Callable[[int, float, float], object] | None = None,
 ) -> IlcResult:
     """Correct a drive by ILC so that ``plant(drive)`` tracks `reference`.
@@ -513,6 +518,13 @@ def iterate(
     max_change : float or None, optional
         Largest update rms as a fraction of the drive's rms (default
         :data:`MAX_CHANGE`); None: no limit.
+    low_asymptote : bool, optional
+        Correct below the band's lower edge on the position loop's DC
+        asymptote (:class:`ilcrig.estimate.PlantEstimate`). Default
+        `model_update`: on a rig from the first play on. True with
+        ``model_update=False``: from the start, with `plant` the estimate's
+        own :meth:`~ilcrig.estimate.PlantEstimate.simulate` (the model
+        iterations of :func:`ilcrig.workflow.run_correction`).
     on_play : callable, optional
         Called as ``on_play(index, predicted_fit, fit)`` after each play.
 
@@ -559,6 +571,7 @@ def iterate(
         band=band,
         learn=model_update,
         max_change=max_change,
+        low_asymptote=low_asymptote,
     )
     lim = DEFAULT_LIMITS if limits is None else limits
     chk = convergence_check(

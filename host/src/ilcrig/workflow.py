@@ -35,7 +35,7 @@ from ilcrig import __version__, _checks, arx, ilc, metrics, signals
 from ilcrig import band as band_mod
 from ilcrig.arx import ArxModel
 from ilcrig.errors import InputTypeError
-from ilcrig.estimate import model_band
+from ilcrig.estimate import PlantEstimate, model_band
 from ilcrig.limits import DEFAULT_LIMITS, Limits
 
 __all__ = [
@@ -609,7 +609,11 @@ def run_correction(
     model_iterations = _checks.iterations(model_iterations, "model_iterations")
     if rig is not None and not callable(rig):
         raise InputTypeError(f"rig must be callable or None, got {type(rig).__name__}")
-    mrec = Recorder(model.simulate, r, "model", label, before_play, after_play, announce_later=True)
+    # the model iterations iterate on the model in its band and on the position
+    # loop's DC asymptote below it (ilcrig.estimate): the rig 0 drive corrects
+    # the low band the identification left incoherent, as the rig plays do
+    mest = PlantEstimate(model, learn=False, low_asymptote=True)
+    mrec = Recorder(mest.simulate, r, "model", label, before_play, after_play, announce_later=True)
     mres = ilc.iterate(
         r,
         mrec,
@@ -619,6 +623,7 @@ def run_correction(
         limits=limits,
         min_improvement=None,
         model_update=False,
+        low_asymptote=True,
         max_change=None,  # no rig is played: the limit is on rig plays
         on_play=lambda k, pred, fit: mrec.annotate(k, pred, 1.0),
     )
