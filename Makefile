@@ -25,8 +25,10 @@ build:
 # steps (it needs only the apt packages; the venv is mostly download): the
 # output of each is held and printed whole when it ends.
 setup-then-build:
+	@rm -f .setup-failed
 	@scripts/setup.sh apt
-	@$(MAKE) --no-print-directory -j2 --output-sync=target setup-rest build
+	@$(MAKE) --no-print-directory -j2 --output-sync=target setup-rest build || \
+	  { cat .setup-failed 2>/dev/null || echo "make: the build failed (its output is above)"; exit 1; } >&2
 
 setup-rest:
 	@scripts/setup.sh venv vm

@@ -10,7 +10,12 @@ cd "$(dirname "$0")/.."
 top=$(pwd)
 
 step() { printf 'setup: %s\n' "$*" >&2; }
-fail() { printf 'setup: FAILED at step "%s"\n' "$current" >&2; exit 1; }
+# The failed step also goes to .setup-failed, which `make setup-then-build`
+# prints again at the end (the build beside it would bury the line).
+fail() {
+  printf 'setup: FAILED at step "%s"\n' "$current" | tee "$top/.setup-failed" >&2
+  exit 1
+}
 current=start
 trap fail ERR
 steps=" ${*:-apt venv vm} "
@@ -58,4 +63,5 @@ fi
 current="vcan VM image (kernel + initramfs)"
 if want vm; then hil/vm/build-image >/dev/null; fi
 
+rm -f "$top/.setup-failed"
 step "ok ($(echo $steps))"

@@ -137,7 +137,7 @@ def test_below_the_band_a_rig_play_uses_the_position_loops_dc_asymptote(ident):
     assert est.weight(np.array([1.0]))[0] == 0.0  # nothing played yet
     est.add_play(r, rig(r))
     assert est.weight(np.array([0.0, 0.3, 1.0, 4.0])).tolist() == [1.0, 1.0, 1.0, 1.0]
-    p0, p03, p_lo = model.frequency_response(np.array([0.0, 0.3, 5.0]))
+    p0, p03, p25, p_lo = model.frequency_response(np.array([0.0, 0.3, 2.5, 5.0]))
     low = est.response(np.array([0.0, 0.3]))
     np.testing.assert_allclose(low, [1.0, p03 * (1 + (1 / p0 - 1) * (1 - 0.3 / 5.0))], atol=1e-9)
     frozen = PlantEstimate(model, narrow, learn=False)
@@ -151,6 +151,21 @@ def test_below_the_band_a_rig_play_uses_the_position_loops_dc_asymptote(ident):
     far = PlantEstimate(off, narrow, learn=False, low_asymptote=True)
     np.testing.assert_allclose(far.response(np.array([0.0, 0.3])),
                                [1.0, 1 + (0.4 * p_lo - 1) * 0.3 / 5.0], atol=1e-9)
+    # a static gain 10 % off (0.9 p0): the model's shape, pulled to 1 at DC and
+    # meeting the model at the edge
+    low_gain = arx.ArxModel(a=model.a, b=0.9 * model.b, nk=model.nk, rate_hz=RATE)
+    pulled = PlantEstimate(low_gain, narrow, learn=False, low_asymptote=True)
+    np.testing.assert_allclose(
+        pulled.response(np.array([0.0, 2.5, 5.0])),
+        [1.0, 0.9 * p25 * (1 + (1 / (0.9 * p0) - 1) * 0.5), 0.9 * p_lo], atol=1e-9)
+    # on a rig, asked for from the start: active before any play, and the first
+    # play is predicted by the estimate the model iterations iterated on
+    rig_start = PlantEstimate(model, narrow, low_asymptote=True)
+    assert rig_start.weight(np.array([1.0]))[0] == 1.0
+    np.testing.assert_allclose(rig_start.predict(r), from_start.simulate(r), atol=1e-12)
+    default = PlantEstimate(model, narrow)  # by default: the model's own simulation
+    np.testing.assert_allclose(default.predict(r), model.simulate(r), atol=1e-12)
+    assert np.max(np.abs(rig_start.predict(r) - model.simulate(r))) > 1e-3  # they differ
 
     corr = ilc.Corrector(r, model, band=narrow)
     u = ilc.iterate(r, model.simulate, model, band=narrow, model_update=False).drive  # rig 0

@@ -7,7 +7,8 @@ nonlinear distortion) or where the model and the measured frequency response
 disagree, it is not the rig. A correction applied there can make a rig worse,
 so ilcrig corrects a drive only inside a band with two edges, found from the
 identification data (:func:`trusted_band`), and leaves it exactly as it was
-outside (:meth:`Band.weight`).
+outside (:meth:`Band.weight`); below the lower edge the plant estimate may
+instead use the position loop's DC asymptote (:mod:`ilcrig.estimate`).
 
 A frequency f counts as trusted when all three hold (thresholds are the
 module's constants):

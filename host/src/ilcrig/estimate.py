@@ -155,11 +155,12 @@ class PlantEstimate:
     learn : bool, optional
         Refine from plays (:meth:`add_play`); False keeps the model as it is
         (plays on the model itself teach nothing).
-    low_asymptote : bool, optional
+    low_asymptote : bool or None, optional
         Below the band's lower edge, the position loop's DC asymptote (see
-        module doc). Default `learn`: on a rig, from the first play on. True
-        with ``learn=False``: from the start, for the model iterations
-        (:meth:`simulate` is then the model they iterate on).
+        module doc). None (default): as `learn`, so on a rig from the first
+        play on. True: from the start, before any play (the model iterations
+        iterate on :meth:`simulate`, and a rig play of their drive is
+        predicted by the same estimate). False: never.
     """
 
     def __init__(
@@ -178,13 +179,17 @@ class PlantEstimate:
         self.rate_hz = model.rate_hz
         self.band = model_band(model) if band is None else band
         self.learn = learn
-        #: Below the band's lower edge, after a play on a rig, the position
-        #: loop's DC asymptote (see module doc).
+        #: Below the band's lower edge, the position loop's DC asymptote (see
+        #: module doc): from the first play on by default, from the start
+        #: when asked (``low_asymptote=True``).
         asym = learn if low_asymptote is None else bool(low_asymptote)
         self.low_asymptote = asym and self.band.lo_hz > 0
-        lo = np.array([self.band.lo_hz])
-        self._p_lo = complex(model.frequency_response(lo)[0]) if self.low_asymptote else 1.0
-        self._p_dc = complex(model.frequency_response(np.array([0.0]))[0])
+        self._asymptote_from_start = self.low_asymptote and low_asymptote is True
+        self._p_lo = self._p_dc = 1.0 + 0j
+        if self.low_asymptote:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                p = model.frequency_response(np.array([self.band.lo_hz, 0.0]))
+            self._p_lo, self._p_dc = complex(p[0]), complex(p[1])
         self._plays: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
         self._learned: _Learned | None = None
 
@@ -313,11 +318,14 @@ class PlantEstimate:
 
     @property
     def _asymptote_active(self) -> bool:
-        """The DC asymptote applies now: on a rig after a play, on the model from the start."""
-        return self.low_asymptote and (bool(self._plays) or not self.learn)
+        """The DC asymptote applies now: after a play, or from the start when asked."""
+        return self.low_asymptote and (bool(self._plays) or self._asymptote_from_start)
 
     def simulate(self, drive: ArrayLike) -> NDArray[np.float64]:
-        """The estimate's own response to `drive`, without the plays (the model iterations').
+        """The estimate's response (:meth:`response`) applied to the whole of `drive`.
+
+        Unlike :meth:`predict` it does not start from the latest play: with
+        ``learn=False`` it is the plant the model iterations iterate on.
 
         Parameters
         ----------
@@ -354,12 +362,13 @@ class PlantEstimate:
         Returns
         -------
         ndarray, shape (n,)
-            mm: the model's simulation before any play; after one, the latest
-            response plus the estimate applied to the drive's change.
+            mm: before any play, the model's simulation, or :meth:`simulate`
+            where the DC asymptote applies from the start; after a play, the
+            latest response plus the estimate applied to the drive's change.
         """
         u = _checks.signal(drive, "drive")
         if not self._plays:
-            return self.model.simulate(u)
+            return self.simulate(u) if self._asymptote_active else self.model.simulate(u)
         u0, y0 = self._plays[-1]
         _checks.same_length(u, u0, "drive and the last play")
         return y0 + self.filter(u - u0, self.response)

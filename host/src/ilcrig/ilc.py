@@ -12,7 +12,13 @@ extrapolation far outside its band, which can peak at thousands, never
 weakens the inverse inside it), and W the correction weight: 1 inside the
 trusted band (and where the plays taught the estimate), 0 outside. So
 **outside the band the drive is left exactly as it was**: a model that does
-not know the rig there cannot make the rig worse there. An optional Q filter
+not know the rig there cannot make the rig worse there. The one exception is
+below the band's lower edge, with ``low_asymptote``: there the estimate is
+the position loop's DC asymptote (a position loop tracks a constant) and the
+drive is corrected on it; :func:`ilcrig.workflow.run_correction` does so
+from the model iterations on, so ``rig 0`` corrects the low band too (on the
+family of mismatched rigs it moved rig 0 by -0.19 to +4.04 points, median
+0; tests/host/test_robust_correction.py bounds it). An optional Q filter
 ``1 / (1 + (f/fc)^16)`` (`q_cutoff_hz`) further limits the correction.
 
 **Safe by default.**
@@ -518,13 +524,14 @@ def iterate(
     max_change : float or None, optional
         Largest update rms as a fraction of the drive's rms (default
         :data:`MAX_CHANGE`); None: no limit.
-    low_asymptote : bool, optional
+    low_asymptote : bool or None, optional
         Correct below the band's lower edge on the position loop's DC
-        asymptote (:class:`ilcrig.estimate.PlantEstimate`). Default
-        `model_update`: on a rig from the first play on. True with
-        ``model_update=False``: from the start, with `plant` the estimate's
-        own :meth:`~ilcrig.estimate.PlantEstimate.simulate` (the model
-        iterations of :func:`ilcrig.workflow.run_correction`).
+        asymptote (:class:`ilcrig.estimate.PlantEstimate`). None (default):
+        as `model_update`, so on a rig from the first play on. True: from the
+        start; with ``model_update=False`` and `plant` the estimate's own
+        :meth:`~ilcrig.estimate.PlantEstimate.simulate` these are the model
+        iterations of :func:`ilcrig.workflow.run_correction`, and on the rig
+        the first play is then predicted by that same estimate.
     on_play : callable, optional
         Called as ``on_play(index, predicted_fit, fit)`` after each play.
 

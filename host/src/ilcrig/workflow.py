@@ -569,10 +569,11 @@ def run_correction(
 ) -> Correction:
     """Model iterations (the paper), then rig iterations unless `rig` is None.
 
-    On the model the estimate is the model itself (a play of the model
-    teaches nothing); on the rig it learns from every play
-    (:mod:`ilcrig.estimate`). Every play records the fit the estimate
-    predicted for it.
+    On the model the estimate is the model in its band and the position
+    loop's DC asymptote below it, and learns nothing (a play of the model
+    teaches nothing); on the rig it starts from the same estimate and learns
+    from every play (:mod:`ilcrig.estimate`). Every play records the fit the
+    estimate predicted for it, rig 0's by the estimate its drive was made on.
 
     Parameters
     ----------
@@ -645,6 +646,7 @@ def run_correction(
         gain=gain,
         limits=limits,
         first_play_level=first_play_level,
+        low_asymptote=True,  # rig 0 predicted by the estimate its drive was made on
         on_play=on_rig_play,
     )
     return Correction(
