@@ -47,10 +47,10 @@ play of a drive ``u`` with response ``y`` (both shape ``(n,)``, mm) on the rig,
   actuator make a small identification multisine wander there; an
   underlapped valve's null makes its gain depend on the amplitude), where
   the ARX model itself is not trusted. On a rig (``learn=True``) it applies
-  from the first play on; the model iterations of
-  :func:`ilcrig.workflow.run_correction` iterate on it from the start
-  (``learn=False, low_asymptote=True``, :meth:`PlantEstimate.simulate`), so
-  the model-corrected drive (``rig 0``) corrects the low band too: on the
+  by default from the first play on; :func:`ilcrig.workflow.run_correction`
+  asks for it from the start (``low_asymptote=True``): its model iterations
+  iterate on it (:meth:`PlantEstimate.simulate`) and its rig 0 is predicted
+  by it, so the model-corrected drive (``rig 0``) corrects the low band too: on the
   calibrated hydraulic rig (docs/calibration.md) leaving it as it was cost
   rig 0 up to 2.5 points there.
 
@@ -299,10 +299,10 @@ class PlantEstimate:
         """
         f = np.abs(np.atleast_1d(np.asarray(f_hz, dtype=np.float64)))
         p = self.model.frequency_response(f)
+        if self._learned is None and not self._asymptote_active:
+            return p  # the bare model: no band weight needed
         inside = self.band.weight(f)
         if self._learned is None:
-            if not self._asymptote_active:
-                return p
             return np.asarray(inside * p + (1 - inside) * self._outside(f, p), np.complex128)
         g, var, w = self._learned_at(f)
         with np.errstate(divide="ignore", invalid="ignore"):
