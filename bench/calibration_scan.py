@@ -9,8 +9,8 @@ pressure and spool of the corrected plays (rigsim --capacity, played). It
 prints figures, never pass/fail; docs/calibration.md discusses the scan.
 
 The references are ilcrig.signals.reference_set(rate_hz=1000, duration_s=20,
-seed=0) scaled by LEVELS (an 850-class rig cannot play the standard
-amplitudes, docs/plant-physics.md#capacity).
+seed=0) at paperproc.RMS_MM (an 850-class rig's capacity,
+docs/plant-physics.md#capacity); a candidate's ``level.<case>`` scales them.
 
 Usage: .venv/bin/python bench/calibration_scan.py [--only LABEL ...]
 """
@@ -30,11 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "host"))
 import paperproc
 import rigfamily as rf
-from ilcrig import paper, signals
+from ilcrig import paper
 
 CASES = ("multisine", "pink", "road")
-
-LEVELS = paperproc.LEVELS
 
 #: The scan's centre ("C"): mts850.ini's 850-class rig with a 50/36 mm actuator,
 #: a stiffer position loop, a better-damped valve and shorter hoses (the first
@@ -65,7 +63,8 @@ _CHOSEN = {"actuator.moving_mass_kg": 10, "valve.lap": -0.03, "sensor.noise_um_r
            "controller.kff": 0.55}
 
 #: The candidates: label -> keys changed from BASE; ``level.<case>`` changes a
-#: reference's level instead. hil/plants/calibrated.ini is "chosen".
+#: reference's level (a factor on paperproc.RMS_MM) instead. hil/plants/default.ini
+#: is "chosen".
 SCAN: dict[str, dict[str, float]] = {
     # the path from mts850.ini: the uncorrected row
     "mts850.ini": {**_MTS850_LOOP, "actuator.bore_mm": 40, "actuator.rod_mm": 32},
@@ -82,7 +81,7 @@ SCAN: dict[str, dict[str, float]] = {
     "C coulomb 200/320": {"friction.coulomb_n": 200, "friction.breakaway_n": 320},
     "C bulk 1100 MPa": {"hydraulics.bulk_modulus_mpa": 1100},
     "C supply 140 bar": {"hydraulics.supply_bar": 140},
-    "C levels 1.5 x": {"level.multisine": 0.5, "level.pink": 0.45, "level.road": 1.5},
+    "C levels 1.5 x": {"level.multisine": 1.5, "level.pink": 1.5, "level.road": 1.5},
     "C overlap 0.02": {"valve.lap": 0.02},
     "C overlap 0.05": {"valve.lap": 0.05},
     "C underlap 0.02": {"valve.lap": -0.02},
@@ -90,7 +89,7 @@ SCAN: dict[str, dict[str, float]] = {
     "C underlap 0.05": {"valve.lap": -0.05},
     # around the chosen set
     "C m10 underlap .03 n2": {**_CHOSEN, "controller.kff": 0.57},
-    "chosen (calibrated.ini)": _CHOSEN,
+    "chosen (default.ini)": _CHOSEN,
     "chosen kff .53": {**_CHOSEN, "controller.kff": 0.53},
     "chosen kp .009": {**_CHOSEN, "controller.kp": 0.009},
 }
@@ -117,9 +116,9 @@ def evaluate(keys: dict[str, float], refs: dict[str, np.ndarray], tmp: Path,
     return out
 
 
-def row(label: str, over: dict[str, float], std: dict[str, np.ndarray]) -> str:
+def row(label: str, over: dict[str, float]) -> str:
     keys = {**BASE, **{k: v for k, v in over.items() if not k.startswith("level.")}}
-    refs = {c: over.get(f"level.{c}", LEVELS[c]) * std[c] for c in CASES}
+    refs = paperproc.references({c: over.get(f"level.{c}", 1.0) for c in CASES})
     with tempfile.TemporaryDirectory(prefix="calscan-") as d:
         tmp = Path(d)
         dk = {**keys, **DAMPER,
@@ -140,7 +139,6 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", help="labels to run (default all)")
     args = ap.parse_args()
-    std = signals.reference_set(rate_hz=paperproc.RATE_HZ, duration_s=20, seed=0)
     todo = [(k, v) for k, v in SCAN.items() if not args.only or k in args.only]
     tgt_u = " ".join(f"{paper.FITS[(c, 'model', 0)]:6.2f}" for c in CASES)
     tgt_c = " ".join(f"{paper.FITS[(c, 'rig', 0)]:6.2f}" for c in CASES)
@@ -148,9 +146,9 @@ def main() -> None:
           f"| damper pink | p_L  spool")
     print(f"{'(paper)':26} | {tgt_u} | {tgt_c} | {paper.FITS[('pink, damper', 'rig', 0)]:6.2f} |")
     with ThreadPoolExecutor(2) as pool:
-        for line in pool.map(lambda kv: row(kv[0], kv[1], std), todo):
+        for line in pool.map(lambda kv: row(kv[0], kv[1]), todo):
             print(line, flush=True)
-    print("levels: " + ", ".join(f"{c} {LEVELS[c]:.3g} x" for c in CASES)
+    print("references: " + ", ".join(f"{c} {paperproc.RMS_MM[c]:g} mm rms" for c in CASES)
           + "; p_L, spool: the largest over the corrected plays (damper included), "
             "fractions of supply - return and of the spool limit")
 

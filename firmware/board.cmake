@@ -14,7 +14,9 @@
 rig_require_program(RIG_ARM_GCC gcc-arm-none-eabi arm-none-eabi-gcc)
 
 include(ExternalProject)
-set(RIG_BOARD_PLANT ${CMAKE_SOURCE_DIR}/hil/plants/default.ini CACHE FILEPATH
+# The board image carries the linear rig by default (the paper's model; its
+# Ir/tick is the board's figure); board.mts850.* build the hydraulic one.
+set(RIG_BOARD_PLANT ${CMAKE_SOURCE_DIR}/hil/plants/linear.ini CACHE FILEPATH
     "plant file whose coefficients the board image carries")
 set(RIG_BOARD_NODE 1 CACHE STRING "CAN node id of the board image (1..31)")
 set(RIG_BOARD_BITRATE 1000000 CACHE STRING "CAN bit rate of the board image (500000 or 1000000)")

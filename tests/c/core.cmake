@@ -39,7 +39,7 @@ endforeach()
 # The board build's coefficient header (rigsim --dump-coefficients) against
 # the start-up conversion of the same plant file.
 set(RIG_TEST_GEN ${CMAKE_BINARY_DIR}/test-gen)
-set(RIG_TEST_PLANT ${CMAKE_SOURCE_DIR}/hil/plants/damper.ini)
+set(RIG_TEST_PLANT ${CMAKE_SOURCE_DIR}/hil/plants/linear-damper.ini)
 add_custom_command(OUTPUT ${RIG_TEST_GEN}/board_coeffs.h
   COMMAND ${CMAKE_COMMAND} -E make_directory ${RIG_TEST_GEN}
   COMMAND sh -c "'$<TARGET_FILE:rigsim>' --plant '${RIG_TEST_PLANT}' --dump-coefficients --name board_coeffs > '${RIG_TEST_GEN}/board_coeffs.h'"

@@ -269,6 +269,11 @@ static void test_parser(void **state)
     assert_int_equal(c.sensor.lsb, 0);
     /* the shipped plants parse */
     assert_int_equal(
+        rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/linear.ini", err, sizeof err), 0);
+    assert_int_equal(
+        rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/linear-damper.ini", err, sizeof err), 0);
+    assert_true(p.v[RIG_P_SPEC_REB] > 0.0);
+    assert_int_equal(
         rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/default.ini", err, sizeof err), 0);
     assert_int_equal(
         rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/damper.ini", err, sizeof err), 0);

@@ -1,12 +1,17 @@
 """Acceptance on the virtual rig over vcan: `ilcrig identify` then `ilcrig correct`.
 
 Runs the CLI in-process (``ilcrig.cli.main(argv)``) against ``build/rigtarget
---free-run`` started here: the default rig (node 1) for the three reference
-signals and the rig with the specimen damper (node 2) for pink noise. Each
-must reach a rig fit of at least 99 % within 3 rig iterations. 10 s
-references and a 10 s identification multisine (`identify --duration 10`; the
-CLI's default is 20 s) keep it quick inside the VM; the table goes to the
-test log. Every bus option is the default a user gets (the heartbeat timeout
+--free-run`` started here: the default rig (hil/plants/default.ini, the
+hydraulic rig calibrated to the paper's real-rig results; node 1) for the
+three reference signals and the same rig with the specimen damper (damper.ini,
+node 2) for pink noise. ilcrig beats the paper on each, with its own default
+settings: the first rig play (rig 0) is at least the paper's one correction on
+its real rig (93.07 / 88.21 / 96.41 / 87.87 %), and by rig 3 the rig fit is at
+least 99.5 %. (tests/host/test_calibration_paper.py holds rig 0 against the
+paper's procedure run on this rig, 20 s references, through build/rigsim.)
+10 s references and a 10 s identification multisine (`identify --duration 10`;
+the CLI's default is 20 s) keep it quick inside the VM; the table, the paper's
+figures beside ours, goes to the test log. Every bus option is the default a user gets (the heartbeat timeout
 is the target's own 100 ms): with the heartbeat sent by python-can's thread,
 the default-options pink play faulted with HEARTBEAT at sample 7474 in the VM.
 """
@@ -18,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from ilcrig import cli, io, metrics, session, signals, targets
+from ilcrig import cli, io, metrics, paper, session, signals, targets
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANTS = ROOT / "hil" / "plants"
@@ -27,6 +32,11 @@ BUS = ["--interface", "socketcan", "--channel", "vcan0"]
 CASES = [("default", "multisine"), ("default", "pink"), ("default", "road"), ("damper", "pink")]
 NODES = {"default": 1, "damper": 2}
 ROWS: list[str] = []
+
+
+def _fits(figs, paper_figs) -> str:
+    return " ".join(f"{f:7.2f}" + (f" ({p:5.2f})" if p is not None else " " * 8)
+                    for f, p in zip(figs, paper_figs, strict=True))
 
 
 @pytest.fixture(scope="module")
@@ -70,12 +80,16 @@ def test_identify_and_correct_reach_99_percent_on_the_rig(models, tmp_path, conf
     s = json.loads(summary.read_text())
     rig = [it["fit"] for it in s["iterations"] if it["source"] == "rig"]
     model = [it["fit"] for it in s["iterations"] if it["source"] == "model"]
-    ROWS.append(f"{key + ('' if config == 'default' else ', ' + config):<14} model "
-                + " ".join(f"{f:8.3f}" for f in model) + " | rig "
-                + " ".join(f"{f:8.3f}" for f in rig))
-    print("\nfit % per iteration\n" + "\n".join(ROWS))
+    case = key + ("" if config == "default" else ", " + config)
+    ROWS.append(f"{case:<14} model " + _fits(model, [paper.fit(case, "model", i)
+                                                   for i in range(len(model))])
+                + " | rig " + _fits(rig, [paper.fit(case, "rig", i) for i in range(len(rig))]))
+    print("\nfit % per play, the paper's in brackets\n" + "\n".join(ROWS))
     assert 1 <= len(rig) <= 4
-    assert max(rig) >= 99.0, f"{key} on the {config} rig: rig fits {rig}"
+    paper_rig0 = paper.fit(case, "rig", 0)
+    assert paper_rig0 is not None and rig[0] >= paper_rig0, (
+        f"{case}: rig 0 {rig[0]:.3f} % < the paper's {paper_rig0} %")
+    assert max(rig) >= 99.5, f"{key} on the {config} rig: rig fits {rig}"
     assert s["final_fit_rig"] == pytest.approx(max(rig))
     assert drive.is_file() and io.read_signal(drive).samples.size == ref.size
 

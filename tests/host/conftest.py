@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 ROOT = Path(__file__).resolve().parents[2]
 RIGSIM = ROOT / "build" / "rigsim"
-DEFAULT_PLANT = ROOT / "hil" / "plants" / "default.ini"
+DEFAULT_PLANT = ROOT / "hil" / "plants" / "linear.ini"
 
 
 def require_rigsim() -> Path:

@@ -41,7 +41,7 @@ from crccheck.crc import Crc8SaeJ1850
 DBC = cantools.database.load_file(str(Path(__file__).resolve().parents[2] / "can_dbc" / "rig.dbc"))
 #: Messages the target sends (the DBC's senders).
 TARGET_TO_HOST = {m.name for m in DBC.messages if "RIGTARGET" in m.senders}
-#: Parameter values of the default rig (hil/plants/default.ini), in DBC raw units:
+#: Parameter values of the default rig (hil/plants/linear.ini), in DBC raw units:
 #: RATE_HZ Hz, KP/KI/KD/KFF 1e-9, LIMIT_STROKE / LIMIT_VELOCITY in um and um/s,
 #: LIMIT_ACCELERATION mm/s^2, HEARTBEAT_TIMEOUT ms, BUFFER_CAPACITY samples.
 DEFAULT_PARAMS = {

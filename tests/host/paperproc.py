@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import rigfamily as rf
-from ilcrig import arx, metrics
+from ilcrig import arx, metrics, signals
 from ilcrig.arx import ArxModel
 from ilcrig.inverse import StableInverse
 
@@ -35,13 +35,24 @@ REL_REG = 1e-4  # lambda, relative to the peak of |P|
 GAMMA = 1.0
 MODEL_ITERATIONS = 3
 
-#: The levels the calibration plays ilcrig.signals.reference_set(rate_hz=1000,
-#: duration_s=20, seed=0) at, fractions of its rms (multisine 1 mm, pink
-#: 1.5 mm, road 8 mm rms): the standard amplitudes are beyond an 850-class
-#: rig (docs/plant-physics.md#capacity); the paper gives none.
-LEVELS = {"multisine": 1 / 3, "pink": 0.3, "road": 1.0}
+#: The rms the calibration plays ilcrig.signals.reference_set(rate_hz=1000,
+#: duration_s=20, seed=0) at, mm, frozen here: an 850-class rig's capacity
+#: (docs/plant-physics.md#capacity; the paper gives none). The standard set
+#: was 3 / 5 / 8 mm rms, beyond such a rig, and is now these
+#: (ilcrig.signals.STANDARD_RMS_MM).
+RMS_MM = {"multisine": 1.0, "pink": 1.5, "road": 8.0}
+DURATION_S = 20.0
+SEED = 0
 
 Plant = Callable[[np.ndarray], np.ndarray]
+
+
+def references(levels: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+    """The calibration's references (mm): the standard set's signals at
+    :data:`RMS_MM` times `levels` (a case's factor, default 1)."""
+    std = signals.reference_set(rate_hz=RATE_HZ, duration_s=DURATION_S, seed=SEED)
+    lv = levels or {}
+    return {k: signals.scale(std[k], rms_mm=RMS_MM[k] * lv.get(k, 1.0)) for k in RMS_MM}
 
 
 def identify(multisine: np.ndarray, plant: Plant) -> ArxModel:

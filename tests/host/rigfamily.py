@@ -85,7 +85,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 RIGSIM = ROOT / "build" / "rigsim"
 
-#: The default rig's values the family scales (hil/plants/default.ini).
+#: The linear rig's values the family scales (hil/plants/linear.ini, the default rig before issue 13).
 DEFAULT_KP = 0.0028
 VMAX_MM_S = 4500.0
 TAU_S = 0.3e-3

@@ -1,8 +1,10 @@
-"""Calibration of the default virtual rig.
+"""Calibration of the linear virtual rig (the paper's model; the default rig
+until issue 13, whose calibrated hydraulic rig tests/host/test_calibration_paper.py
+checks).
 
 With the drive equal to the reference (no correction), build/rigsim on
-hil/plants/default.ini must give fits within +-10 points of the paper's
-initial values on ilcrig.signals.reference_set(); the damper plant is checked
+hil/plants/linear.ini must give fits within +-10 points of the paper's
+initial values on ilcrig.signals.reference_set(); linear-damper.ini is checked
 on pink noise. See docs/calibration.md.
 """
 from __future__ import annotations
@@ -46,20 +48,20 @@ def refs() -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize("name", ["multisine", "pink", "road"])
-def test_default_rig_uncorrected_fit_near_paper(refs, name):
+def test_linear_rig_uncorrected_fit_near_paper(refs, name):
     r = refs[name]
-    x = rigsim_response(PLANTS / "default.ini", r)
+    x = rigsim_response(PLANTS / "linear.ini", r)
     f = fit(x, r)
-    print(f"default.ini {name}: rms {np.sqrt(np.mean(r ** 2)):.2f} mm, "
+    print(f"linear.ini {name}: rms {np.sqrt(np.mean(r ** 2)):.2f} mm, "
           f"uncorrected fit {f:.2f} % (paper {PAPER[name]:.2f} %)")
     assert abs(f - PAPER[name]) <= 10.0
 
 
 def test_damper_rig_pink_close_to_default(refs):
     r = refs["pink"]
-    f_damper = fit(rigsim_response(PLANTS / "damper.ini", r), r)
-    f_default = fit(rigsim_response(PLANTS / "default.ini", r), r)
-    print(f"damper.ini pink: uncorrected fit {f_damper:.2f} % (default {f_default:.2f} %)")
+    f_damper = fit(rigsim_response(PLANTS / "linear-damper.ini", r), r)
+    f_default = fit(rigsim_response(PLANTS / "linear.ini", r), r)
+    print(f"linear-damper.ini pink: uncorrected fit {f_damper:.2f} % (linear {f_default:.2f} %)")
     assert abs(f_damper - PAPER["pink"]) <= 10.0
     # the specimen's influence is small, as the paper measured (88.21 vs 87.87 %)
     assert f_damper < f_default

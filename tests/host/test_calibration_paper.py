@@ -1,12 +1,13 @@
 """The calibrated hydraulic rig against the paper's real-rig figures (issue 13).
 
-hil/plants/calibrated.ini (an MTS 850-class rig, build/rigsim's hydraulic
-actuator) and calibrated-damper.ini (the same rig with the damper specimen)
+hil/plants/default.ini (an MTS 850-class rig, build/rigsim's hydraulic
+actuator, the default rig) and damper.ini (the same rig with the damper specimen)
 are played with the paper's procedure frozen in tests/host/paperproc.py (its
 ARX model from the multisine played on each plant, 3 model iterations with the
 stable inverse at 1e-4, gamma 1, no Q filter, one play). The references are
-ilcrig.signals.reference_set(rate_hz=1000, duration_s=20, seed=0) at LEVELS
-(the standard amplitudes are beyond an 850-class rig; docs/calibration.md).
+ilcrig.signals.reference_set(rate_hz=1000, duration_s=20, seed=0) at
+paperproc.RMS_MM, frozen there (an 850-class rig's capacity;
+docs/calibration.md).
 
 Asserted (the issue's calibration bounds):
 
@@ -41,23 +42,20 @@ ROOT = Path(__file__).resolve().parents[2]
 PLANTS = ROOT / "hil" / "plants"
 RATE_HZ = paperproc.RATE_HZ
 
-LEVELS = paperproc.LEVELS
-
 #: case -> (plant file, reference)
 CASES = {
-    "multisine": ("calibrated.ini", "multisine"),
-    "pink": ("calibrated.ini", "pink"),
-    "road": ("calibrated.ini", "road"),
-    "pink, damper": ("calibrated-damper.ini", "pink"),
+    "multisine": ("default.ini", "multisine"),
+    "pink": ("default.ini", "pink"),
+    "road": ("default.ini", "road"),
+    "pink, damper": ("damper.ini", "pink"),
 }
 
 
 @pytest.fixture(scope="module")
 def table(tmp_path_factory):
     require_rigsim()
-    std = signals.reference_set(rate_hz=RATE_HZ, duration_s=20, seed=0)
-    refs = {k: LEVELS[k] * std[k] for k in LEVELS}
-    u_id = LEVELS["multisine"] * workflow.identification_stimulus(RATE_HZ, 20.0)[0]
+    refs = paperproc.references()
+    u_id = workflow.identification_stimulus(RATE_HZ, 20.0)[0]  # ilcrig's own default
     texts = {name: (PLANTS / name).read_text() for name, _ in CASES.values()}
 
     def player(name):

@@ -50,7 +50,7 @@ def test_stimulus_kinds_and_formats(tmp_path):
         ch = io.read_signal(p)
         assert ch.rate_hz == 500 and ch.samples.size == 1000
     x = io.read_signal(tmp_path / "pink.drv").samples
-    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(5.0, rel=1e-3)
+    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(1.5, rel=1e-3)  # pink: 1.5 mm rms
 
 
 def test_identify_offline_writes_the_model(model_file, capsys):

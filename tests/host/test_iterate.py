@@ -26,8 +26,8 @@ from ilcrig import cli, io, signals, workflow
 
 ROOT = Path(__file__).resolve().parents[2]
 RATE = 1000.0
-DEFAULT = ROOT / "hil" / "plants" / "default.ini"
-DAMPER = ROOT / "hil" / "plants" / "damper.ini"
+DEFAULT = ROOT / "hil" / "plants" / "linear.ini"
+DAMPER = ROOT / "hil" / "plants" / "linear-damper.ini"
 
 
 def _rigsim(drive: np.ndarray, plant: Path) -> np.ndarray:

@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 RIGSIM = ROOT / "build" / "rigsim"
-DEFAULT = ROOT / "hil" / "plants" / "default.ini"
+DEFAULT = ROOT / "hil" / "plants" / "linear.ini"
 
 
 def run(args, stdin=""):

@@ -18,7 +18,7 @@ def _band_power_fraction(x, lo_hz, hi_hz, rate_hz=RATE_HZ):
 def test_reference_set_shapes_rms_and_seed():
     refs = signals.reference_set()
     assert set(refs) == {"multisine", "pink", "road"}
-    for name, rms in (("multisine", 3.0), ("pink", 5.0), ("road", 8.0)):
+    for name, rms in (("multisine", 1.0), ("pink", 1.5), ("road", 8.0)):
         x = refs[name]
         assert x.shape == (20000,)
         np.testing.assert_allclose(np.sqrt(np.mean(x ** 2)), rms, rtol=1e-12)

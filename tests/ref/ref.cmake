@@ -17,11 +17,11 @@ set(RIG_REF_SIGNALS ${CMAKE_BINARY_DIR}/ref-signals)
 add_test(NAME core.ref_vs_core
          COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_SIGNALS}' && '$<TARGET_FILE:ref_vs_core>' --signals '${RIG_REF_SIGNALS}' \"$@\""
                  ref_vs_core
+                 ${CMAKE_SOURCE_DIR}/hil/plants/linear.ini
+                 ${CMAKE_SOURCE_DIR}/hil/plants/linear-damper.ini
                  ${CMAKE_SOURCE_DIR}/hil/plants/default.ini
-                 ${CMAKE_SOURCE_DIR}/hil/plants/damper.ini
                  ${CMAKE_SOURCE_DIR}/bench/core/all-features.ini
                  ${CMAKE_SOURCE_DIR}/hil/plants/mts850.ini
-                 ${CMAKE_SOURCE_DIR}/hil/plants/mts850-damper.ini
                  ${CMAKE_SOURCE_DIR}/bench/core/all-physics.ini
                  ${CMAKE_SOURCE_DIR}/tests/c/plants/single-rod.ini)
 set_tests_properties(core.ref_vs_core PROPERTIES TIMEOUT 900)

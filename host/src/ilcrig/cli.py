@@ -689,7 +689,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rms",
         type=num("--rms", **positive),
         default=None,
-        help="mm rms (default multisine 3, pink 5, road 8)",
+        help="mm rms (default multisine 1, pink 1.5, road 8)",
     )
     s.add_argument(
         "--road-class",

@@ -2,8 +2,15 @@
 
 :class:`Limits` is shared by the ILC loop (:mod:`ilcrig.ilc`), which checks
 every proposed drive before it leaves the library, and by the CLI/session
-layers. The defaults are the default virtual rig's: an MTS-850-like actuator
-with 250 mm total stroke (+-125 mm) and 4500 mm/s at full spool.
+layers. The defaults are the linear virtual rig's (hil/plants/linear.ini, the
+default rig before issue 13): an MTS-850-like actuator with 250 mm total
+stroke (+-125 mm) and 4500 mm/s at full spool. They are used where no target
+is there to ask (``ilcrig iterate``, whose ``--stroke-mm`` and friends set
+them; the API with ``limits=None``); on a target, ilcrig reads the target's
+own limits (:func:`ilcrig.workflow.rig_limits`). The default rig
+(hil/plants/default.ini, a hydraulic 850-class rig) is tighter on velocity:
+its target refuses drive steps above 3905 mm/s, twice its orifice-law
+no-load velocity of 1952 mm/s.
 
 What is checked: stroke, velocity and acceleration on the drive itself, the
 same rule the target enforces on every drive step (a drive it would refuse is
@@ -11,7 +18,7 @@ refused here first, with the sample index); and, when the expected motion is
 known (the model's prediction, which :mod:`ilcrig.ilc` passes), the stroke on
 that motion too. The drive is the command to the PID-FF loop, and a corrected
 drive legitimately moves faster than the actuator ever will: it
-pre-compensates the valve's roll-off (on the default rig the corrected 5 mm
+pre-compensates the valve's roll-off (on the linear rig the corrected 5 mm
 rms pink-noise drive peaks at about 5500 mm/s while the motion it produces
 peaks at 3700 mm/s). So the velocity limit on drives is, like the target's
 default ``limits.velocity_mm_s = 0``, twice the actuator's 4500 mm/s
@@ -19,9 +26,10 @@ full-spool velocity: 9000 mm/s.
 
 The acceleration limit is ilcrig's choice: 1.0e7 mm/s^2 (about 1000 g),
 the same start value as the target's ``limits.acceleration_mm_s2`` in
-hil/plants/default.ini. The standard references peak at 1.6e6 mm/s^2, and an
-actuator at full flow reversing at the valve bandwidth reaches about
-v_max * 2 pi * f_valve = 2.7e6 mm/s^2, so the limit passes every sane drive
+hil/plants/linear.ini (and the built-in default, which default.ini takes).
+The standard references peaked at 1.6e6 mm/s^2 at their earlier 3 / 5 / 8 mm
+rms (less now), and an actuator at full flow reversing at the valve bandwidth
+reaches about v_max * 2 pi * f_valve = 2.7e6 mm/s^2, so the limit passes every sane drive
 and catches motion no rig of this class can produce (a runaway).
 
 Derivatives are backward differences: velocity ``(u[i] - u[i-1]) * rate_hz``

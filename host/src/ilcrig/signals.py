@@ -22,6 +22,7 @@ from ilcrig.errors import InputError
 __all__ = [
     "ISO8608_GD_N0_M3",
     "ISO8608_N0_CYCLES_M",
+    "STANDARD_RMS_MM",
     "multisine",
     "multisine_lines",
     "multisine_realisations",
@@ -36,6 +37,10 @@ __all__ = [
 ISO8608_N0_CYCLES_M = 0.1
 #: ISO 8608 geometric-mean displacement PSD G_d(n0) per class, m^3.
 ISO8608_GD_N0_M3 = {c: 16e-6 * 4.0**i for i, c in enumerate("ABCDEFGH")}
+#: Rms of each standard reference, mm: what the default rig (an 850-class
+#: hydraulic rig, hil/plants/default.ini) plays within its capacity. The paper
+#: gives no amplitudes; docs/calibration.md has the reasoning.
+STANDARD_RMS_MM = {"multisine": 1.0, "pink": 1.5, "road": 8.0}
 
 
 def _n_samples(rate_hz: float, duration_s: float) -> int:
@@ -476,10 +481,12 @@ def reference_set(
     """The project's standard reference signals.
 
     - ``"multisine"``: 0.5-100 Hz, random phases with crest-factor
-      reduction, 3 mm rms;
-    - ``"pink"``: pink noise, 0.5-100 Hz, 5 mm rms;
+      reduction, 1 mm rms;
+    - ``"pink"``: pink noise, 0.5-100 Hz, 1.5 mm rms;
     - ``"road"``: ISO 8608 class C at 60 km/h, band-limited 0.5-100 Hz
-      (4th-order Butterworth shapes), 8 mm rms;
+      (4th-order Butterworth shapes), 8 mm rms
+
+    (:data:`STANDARD_RMS_MM`);
 
     each `duration_s` long at `rate_hz`, with a 0.5 s raised-cosine taper in
     and out (the rms is that of the tapered signal), all from `seed`.
@@ -501,17 +508,27 @@ def reference_set(
     taper_s = 0.5
     return {
         "multisine": multisine(
-            rate_hz, duration_s, band_hz=(0.5, 100.0), rms_mm=3.0, taper_s=taper_s, seed=seed
+            rate_hz,
+            duration_s,
+            band_hz=(0.5, 100.0),
+            rms_mm=STANDARD_RMS_MM["multisine"],
+            taper_s=taper_s,
+            seed=seed,
         ),
         "pink": pink_noise(
-            rate_hz, duration_s, band_hz=(0.5, 100.0), rms_mm=5.0, taper_s=taper_s, seed=seed
+            rate_hz,
+            duration_s,
+            band_hz=(0.5, 100.0),
+            rms_mm=STANDARD_RMS_MM["pink"],
+            taper_s=taper_s,
+            seed=seed,
         ),
         "road": road_profile(
             rate_hz,
             duration_s,
             road_class="C",
             speed_kmh=60.0,
-            rms_mm=8.0,
+            rms_mm=STANDARD_RMS_MM["road"],
             taper_s=taper_s,
             seed=seed,
         ),

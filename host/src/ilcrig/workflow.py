@@ -60,7 +60,7 @@ __all__ = [
 #: Default identification stimulus: multisine over this band, Hz ...
 ID_BAND_HZ = (0.5, 100.0)
 #: ... at this rms, mm ...
-ID_RMS_MM = 3.0
+ID_RMS_MM = signals.STANDARD_RMS_MM["multisine"]
 #: ... with these random phases.
 ID_SEED = 11
 #: Delay search range of identification, samples (0 .. MAX_DELAY_SAMPLES).
@@ -68,7 +68,7 @@ MAX_DELAY_SAMPLES = 10
 #: Measured and predicted fit further apart than this (points) are reported.
 PREDICTION_TOLERANCE = 2.0
 #: Default rms of each stimulus kind, mm (the reference set's).
-DEFAULT_RMS_MM = {"multisine": 3.0, "pink": 5.0, "road": 8.0}
+DEFAULT_RMS_MM = signals.STANDARD_RMS_MM
 
 Plant = Callable[[NDArray[np.float64]], ArrayLike]
 
@@ -158,7 +158,7 @@ def stimulus(
 def identification_stimulus(
     rate_hz: float, duration_s: float = 20.0
 ) -> tuple[NDArray[np.float64], dict[str, Any]]:
-    """The built-in identification stimulus: multisine 0.5-100 Hz, 3 mm rms.
+    """The built-in identification stimulus: multisine 0.5-100 Hz, 1 mm rms.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@
  * over two ticks, 7.5 mm then 2.5 mm: the largest one-tick step within the
  * velocity limit rigsim's reader checks (7924 mm/s on mts850.ini), which
  * saturates the valve command through the feed-forward on mts850.ini (one
- * sample), no longer on default.ini (a 10 mm step in one tick is refused).
+ * sample), no longer on linear.ini (a 10 mm step in one tick is refused).
  * Host code: doubles are fine here, the board only sees the integers.
  */
 #include <math.h>
