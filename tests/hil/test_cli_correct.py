@@ -65,6 +65,9 @@ def test_the_session_heartbeat_is_the_kernels(rigs):
     with session.Rig.open("socketcan", "vcan0", node=1) as rig:
         assert rig.heartbeat_by == "kernel"
         assert rig.read_param("HEARTBEAT_TIMEOUT") == 100  # the plant file's default
+        # the frames in flight both ways stay within the kernel's receive backlog
+        backlog = int(Path("/proc/sys/net/core/netdev_max_backlog").read_text())
+        assert 2 <= rig.window <= backlog - 64
 
 
 @pytest.mark.parametrize("config, key", CASES)

@@ -187,6 +187,34 @@ def test_malformed_frames_are_counted_and_nothing_moves(session):
     assert t.stop() == 0
 
 
+def test_frames_the_kernel_drops_at_the_targets_queue_are_counted(session, vcan):
+    """A stopped target's receive queue overflows; the kernel's count of the frames
+    it dropped there (SO_RXQ_OVFL) is in the target's stop line."""
+    import socket
+    import struct
+
+    t, h = session()
+    os.kill(t.proc.pid, signal.SIGSTOP)
+    try:
+        # unknown ids in node 1's slot (ignored and counted): more than the
+        # target's 4 MiB (8 MiB granted) receive queue holds at about 1 kB a frame
+        frame = struct.pack("=IB3x8s", 0x1E1, 8, bytes(8))
+        with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+            s.bind((vcan[0],))
+            for _ in range(30000):
+                s.send(frame)
+    finally:
+        os.kill(t.proc.pid, signal.SIGCONT)
+    # The kernel stamps its drop count on the frames it queues after a drop: the
+    # next frame read carries it. A parameter read is answered only after the
+    # target has read every frame queued before the request.
+    assert h.param("READ", "RATE_HZ")["RATE_HZ"] == 1000
+    assert t.stop() == 0
+    m = re.search(r"rx dropped by the kernel (\d+)\)", t.proc_stderr)
+    assert m, t.proc_stderr
+    assert int(m.group(1)) > 0, t.proc_stderr
+
+
 def test_two_targets_on_one_bus(session):
     t1, h1 = session(node=1)
     t2, h2 = session(node=2)

@@ -155,6 +155,25 @@ def test_invalid_captures_are_refused(channel, inject, err, match):
     assert tgt.state in (3, 0, 4)  # the host sent STOP (or the target faulted)
 
 
+@pytest.mark.parametrize("drops, said", [((5, 12), True), ((5, 5), False), ((None, None), False)])
+def test_a_fault_names_the_frames_the_kernel_dropped(channel, monkeypatch, drops, said):
+    counts = iter(drops)
+    monkeypatch.setattr(session, "_softnet_drops", lambda: next(counts))
+    monkeypatch.setattr(session, "_netdev_backlog", lambda: 1000)
+    tgt = FakeTarget(channel, inject={"fault": 100})
+    tgt.start()
+    try:
+        with _open(channel, timeout_s=0.5) as rig:
+            with pytest.raises(TargetFaultError) as exc:
+                rig.play(np.zeros(5000) + 1.0)
+    finally:
+        tgt.close()
+    msg = str(exc.value)
+    assert "at sample 100 of 5000; capture refused" in msg
+    tail = "; the kernel dropped 7 received frames during the play (net.core.netdev_max_backlog = 1000)"
+    assert msg.endswith(tail) if said else "dropped" not in msg
+
+
 def test_target_gone_mid_drive(channel):
     tgt = FakeTarget(channel, inject={"stall": 40})
     tgt.start()
@@ -281,8 +300,9 @@ def test_every_parameter_of_the_dbc_can_be_read(channel):
     assert tgt.errors == []
 
 
-def test_the_fake_targets_defaults_are_the_default_rigs():
-    """The stand-in answers with the default plant's values (rigsim's one table)."""
+def test_the_fake_targets_defaults_are_the_built_in_ones():
+    """The stand-in answers with the built-in defaults (rigsim's one table), which
+    are the linear rig's (hil/plants/linear.ini)."""
     out = subprocess.run([str(ROOT / "build" / "rigsim"), "--list-params"], capture_output=True,
                          text=True, check=True).stdout
     default = {}

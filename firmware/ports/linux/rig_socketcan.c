@@ -55,6 +55,12 @@ int rig_socketcan_open(rig_socketcan_t *s, const char *channel, uint8_t node)
             (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &size, sizeof size);
         }
     }
+    {
+        /* the kernel's count of frames dropped at our full receive queue, on
+         * every record (rx_dropped) */
+        int one = 1;
+        (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one);
+    }
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
     addr.can_ifindex = ifr.ifr_ifindex;
@@ -76,6 +82,10 @@ static int fill(rig_socketcan_t *s)
 {
     struct mmsghdr msgs[RIG_SOCKETCAN_BATCH];
     struct iovec iov[RIG_SOCKETCAN_BATCH];
+    union {
+        size_t align; /* a cmsghdr's alignment (it has a flexible array member) */
+        char buf[CMSG_SPACE(sizeof(uint32_t))];
+    } ctl[RIG_SOCKETCAN_BATCH];
     unsigned i;
     int n;
     memset(msgs, 0, sizeof msgs);
@@ -84,6 +94,8 @@ static int fill(rig_socketcan_t *s)
         iov[i].iov_len = sizeof s->rx[i];
         msgs[i].msg_hdr.msg_iov = &iov[i];
         msgs[i].msg_hdr.msg_iovlen = 1;
+        msgs[i].msg_hdr.msg_control = ctl[i].buf;
+        msgs[i].msg_hdr.msg_controllen = sizeof ctl[i].buf;
     }
     s->rx_count = 0u;
     s->rx_next = 0u;
@@ -92,7 +104,11 @@ static int fill(rig_socketcan_t *s)
         return ((errno == EAGAIN) || (errno == EWOULDBLOCK) || (errno == EINTR)) ? 0 : -1;
     }
     for (i = 0; i < (unsigned)n; ++i) {
+        const struct cmsghdr *c = CMSG_FIRSTHDR(&msgs[i].msg_hdr);
         s->rx_len[i] = ((msgs[i].msg_hdr.msg_flags & MSG_TRUNC) != 0) ? 0u : msgs[i].msg_len;
+        if (c != NULL && c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+            memcpy(&s->rx_dropped, CMSG_DATA(c), sizeof s->rx_dropped);
+        }
     }
     s->rx_count = (unsigned)n;
     return n > 0;

@@ -19,6 +19,10 @@
 typedef struct rig_socketcan {
     int fd;
     uint32_t tx_dropped; /* monotonic: frames the kernel would not take */
+    uint32_t rx_dropped; /* monotonic: frames the kernel dropped at our full
+                            receive queue (SO_RXQ_OVFL: the count the kernel
+                            stamped on the last frame read, so a drop shows
+                            from the first frame queued after it) */
     struct can_frame rx[RIG_SOCKETCAN_BATCH];
     unsigned rx_len[RIG_SOCKETCAN_BATCH]; /* bytes of each record read */
     unsigned rx_count, rx_next;           /* read by the last recvmmsg, handed out */

@@ -441,11 +441,11 @@ int main(int argc, char **argv)
     rig_target_status_now(&g_target, now_us32()); /* a final status */
     fprintf(stderr,
             "rigtarget: stopped (faults 0x%02x, late ticks %lu, worst lateness %lu us, tx dropped "
-            "%lu)\n",
+            "%lu, rx dropped by the kernel %lu)\n",
             (unsigned)rig_target_faults(&g_target),
             (unsigned long)rig_target_counters(&g_target)->late_ticks,
             (unsigned long)rig_target_counters(&g_target)->worst_lateness_us,
-            (unsigned long)port.can.tx_dropped);
+            (unsigned long)port.can.tx_dropped, (unsigned long)port.can.rx_dropped);
     rig_socketcan_close(&port.can);
     return (port.bus_errno != 0) ? 1 : 0;
 }

@@ -70,6 +70,15 @@ STOP_CONFIRM_S = 2.0
 #: Samples of flow-control margin below the target's buffer capacity.
 _WINDOW_MARGIN = 64
 
+#: Where Linux says how many received frames a CPU may queue before the
+#: protocol stack takes them (``net.core.netdev_max_backlog``, 1000 on a stock
+#: kernel). Every CAN frame passes it (vcan's, and a sender's own loopback
+#: copy on a real interface); past it the kernel drops frames without a word.
+_BACKLOG_SYSCTL = "/proc/sys/net/core/netdev_max_backlog"
+#: Frames of that backlog left to everything else on the bus (other nodes'
+#: status and heartbeats).
+_BACKLOG_MARGIN = 64
+
 #: Linux's SO_RCVBUFFORCE (asm-generic/socket.h), which CPython's socket module
 #: does not define: a receive buffer past ``net.core.rmem_max`` (CAP_NET_ADMIN).
 #: Without it the buffer stayed at rmem_max (212 kB on a stock kernel), and so
@@ -504,6 +513,25 @@ class _Stream:
 # --------------------------------------------------------------------------
 
 
+def _softnet_drops() -> int | None:
+    """Frames this machine's kernel has dropped at a full receive backlog, all
+    CPUs (the second column of ``/proc/net/softnet_stat``), or None."""
+    try:
+        with open("/proc/net/softnet_stat", encoding="ascii") as f:
+            return sum(int(line.split()[1], 16) for line in f if line.strip())
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _netdev_backlog() -> int | None:
+    """``net.core.netdev_max_backlog`` (frames), or None where it is not to be read."""
+    try:
+        with open(_BACKLOG_SYSCTL, encoding="ascii") as f:
+            return int(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 class Rig:
     """A rig target on a CAN bus, playing drives and capturing responses.
 
@@ -521,7 +549,12 @@ class Rig:
         Flow-control window: drive samples sent but not answered yet. Default
         ``min(capacity - 64, 1024)``, and no more response frames than our
         socket's receive buffer holds (about 1 kB each): 416 samples with
-        Linux's default 208 kB (doubled) buffer.
+        Linux's default 208 kB (doubled) buffer; and on SocketCAN no more
+        frames in flight both ways (one per sample: half drive, half
+        response) than the kernel's receive backlog
+        (``net.core.netdev_max_backlog``) holds, less 64: 936 samples on a
+        stock kernel. Past that backlog the kernel drops frames silently, and
+        the target refuses the play with a drive-sequence fault.
     heartbeat_timeout_ms : int, optional
         Write the target's HEARTBEAT_TIMEOUT parameter. Default: leave the
         target's value (its plant file's, 100 ms by default), which is right
@@ -600,6 +633,9 @@ class Rig:
             if isinstance(sock, socket.socket):  # ~1 kB of kernel memory per CAN frame
                 rcvbuf = sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
                 window_samples = min(window_samples, 2 * (rcvbuf // 2048))
+                backlog = _netdev_backlog()
+                if backlog is not None:
+                    window_samples = min(window_samples, backlog - _BACKLOG_MARGIN)
         self.window = max(2, min(int(window_samples), self.capacity - _WINDOW_MARGIN))
 
     # ---------------------------------------------------------------- set-up
@@ -1134,6 +1170,7 @@ class Rig:
         nframes = len(frames)
         resp = streams[0]
         ahead = self._window_frames(len(streams) > 1)
+        drops0 = _softnet_drops()
         last_frame_time = time.monotonic()
         while any(s.expected < nframes for s in streams):
             room = min(nframes, resp.expected + ahead)
@@ -1160,10 +1197,17 @@ class Rig:
                     self._take(st, data[sel], dlc[sel])
                     got_response = True
             if fault:
+                drops = _softnet_drops()
+                lost = (
+                    f"; the kernel dropped {drops - drops0} received frames during the play "
+                    f"(net.core.netdev_max_backlog = {_netdev_backlog()})"
+                    if drops is not None and drops0 is not None and drops > drops0
+                    else ""
+                )
                 raise TargetFaultError(
                     f"target on {self.channel_info} node {self.node} went to FAULT "
                     f"({protocol.fault_names(self.faults)}) at sample "
-                    f"{2 * resp.expected} of {n}; capture refused"
+                    f"{2 * resp.expected} of {n}; capture refused{lost}"
                 )
             if got_response:
                 last_frame_time = now
