@@ -6,8 +6,8 @@ hydraulic rig calibrated to the paper's real-rig results; node 1) for the
 three reference signals and the same rig with the specimen damper (damper.ini,
 node 2) for pink noise. ilcrig beats the paper on each, with its own default
 settings: the first rig play (rig 0) is at least the paper's one correction on
-its real rig (93.07 / 88.21 / 96.41 / 87.87 %), and by rig 3 the rig fit is at
-least 99.5 %. (tests/host/test_calibration_paper.py holds rig 0 against the
+its real rig (93.07 / 88.21 / 96.41 / 87.87 %), and by rig 3 (the best of rig 0
+.. rig 3, the drive ilcrig delivers) the rig fit is at least 99.5 %. (tests/host/test_calibration_paper.py holds rig 0 against the
 paper's procedure run on this rig, 20 s references, through build/rigsim.)
 10 s references and a 10 s identification multisine (`identify --duration 10`;
 the CLI's default is 20 s) keep it quick inside the VM; the table, the paper's
@@ -71,7 +71,7 @@ def test_the_session_heartbeat_is_the_kernels(rigs):
 
 
 @pytest.mark.parametrize("config, key", CASES)
-def test_identify_and_correct_reach_99_percent_on_the_rig(models, tmp_path, config, key):
+def test_identify_and_correct_beat_the_paper_and_reach_99_5_percent_on_the_rig(models, tmp_path, config, key):
     ref = signals.reference_set(duration_s=DURATION_S)[key]
     ref_file = tmp_path / f"{key}.csv"
     io.write_signal(ref_file, ref, 1000.0)

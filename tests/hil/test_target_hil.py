@@ -123,7 +123,7 @@ def test_kill_streamer_mid_drive_ramps_and_faults(session, tmp_path, vcan):
     assert max(vel) <= limit
     # Settling at the hold: the ramp stops the reference (at the default 1e7 mm/s^2
     # almost at once) and holds it RIG_TARGET_SETTLE_MS (100 ms); the actuator
-    # follows through its position loop, which on the default rig (the paper's,
+    # follows through its position loop, which on the built-in rig (linear.ini's, the paper's,
     # a closed-loop pole near 4 Hz) keeps about 10 % of the velocity it had at
     # the stop after those 100 ms. So: at most a quarter of the ramp's peak
     # velocity left, or one wire step (0.01 mm) a tick.
@@ -207,8 +207,15 @@ def test_frames_the_kernel_drops_at_the_targets_queue_are_counted(session, vcan)
         os.kill(t.proc.pid, signal.SIGCONT)
     # The kernel stamps its drop count on the frames it queues after a drop: the
     # next frame read carries it. A parameter read is answered only after the
-    # target has read every frame queued before the request.
-    assert h.param("READ", "RATE_HZ")["RATE_HZ"] == 1000
+    # target has read every frame queued before the request; one sent while the
+    # queue is still full is dropped too, so it is asked again.
+    for attempt in range(5):
+        try:
+            assert h.param("READ", "RATE_HZ", timeout=3.0)["RATE_HZ"] == 1000
+            break
+        except AssertionError:
+            if attempt == 4:
+                raise
     assert t.stop() == 0
     m = re.search(r"rx dropped by the kernel (\d+)\)", t.proc_stderr)
     assert m, t.proc_stderr

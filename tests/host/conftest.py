@@ -29,7 +29,7 @@ def require_rigsim() -> Path:
 
 
 def rigsim(drive: np.ndarray, rate_hz: float = 1000.0) -> np.ndarray:
-    """Play `drive` (mm) through build/rigsim with the default plant."""
+    """Play `drive` (mm) through build/rigsim with the linear plant (hil/plants/linear.ini)."""
     require_rigsim()
     t = np.arange(drive.size) / rate_hz
     csv = "time_s,drive_mm\n" + "\n".join(f"{a:.6f},{b:.12g}" for a, b in zip(t, drive))
@@ -42,6 +42,6 @@ def rigsim(drive: np.ndarray, rate_hz: float = 1000.0) -> np.ndarray:
 
 @pytest.fixture(scope="session")
 def virtual_rig():
-    """(callable, name): build/rigsim on the default plant."""
+    """(callable, name): build/rigsim on the linear plant."""
     require_rigsim()
-    return rigsim, "build/rigsim --plant hil/plants/default.ini"
+    return rigsim, "build/rigsim --plant hil/plants/linear.ini"

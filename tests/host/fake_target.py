@@ -12,7 +12,7 @@ It is an independent oracle of the host's protocol code: it reads
 can_dbc/rig.dbc with cantools itself, computes the CRC with ``crccheck``'s
 CRC-8/SAE-J1850 (not ilcrig's), and knows the numbers of the protocol from
 the DBC or from PROTOCOL.md, not from ``ilcrig.protocol``. Its parameter
-values are the default rig's (``DEFAULT_PARAMS``; tests/host/test_session.py
+values are the built-in defaults, the linear rig's (``DEFAULT_PARAMS``; tests/host/test_session.py
 checks them against ``build/rigsim --list-params``).
 
 The plant is a first-order lag with one tick of delay:

@@ -35,8 +35,8 @@ follows from the chambers instead of being drawn, and:
 
 Drawing the hydraulic slots from a stream of their own keeps every linear
 slot the rig it was before hydraulic rigs were added (``draw(4)[3]``, the
-HIL case, included). The standard references are far beyond such a rig
-(pink at 5 mm rms needs ~3.6 m/s), so :func:`scaled_references` scales each
+HIL case, included). The standard references can be beyond such a rig (at
+the set's earlier amplitudes pink at 5 mm rms needed ~3.6 m/s), so :func:`scaled_references` scales each
 reference for a hydraulic rig to what it can track: the factor ``rigsim
 --capacity`` reports for the reference taken as the motion (oil force within
 1/1.3 of stall, i.e. the peak load pressure within 0.77 of supply minus

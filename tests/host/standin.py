@@ -1,7 +1,8 @@
-"""A stand-in for the default virtual rig, for host tests only.
+"""A stand-in for the linear virtual rig, for host tests only.
 
 A discrete model of the soft PID-FF servo-hydraulic position loop of the
-firmware's default rig, at `rate_hz`:
+firmware's linear rig (hil/plants/linear.ini, the default before issue 13),
+at `rate_hz`:
 
 - controller ``u = kp (r - x) + kff * (dr/dt) / v_max`` (P plus velocity
   feed-forward, dr/dt as a backward difference), clamped to +-1;

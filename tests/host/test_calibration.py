@@ -57,7 +57,7 @@ def test_linear_rig_uncorrected_fit_near_paper(refs, name):
     assert abs(f - PAPER[name]) <= 10.0
 
 
-def test_damper_rig_pink_close_to_default(refs):
+def test_linear_damper_rig_pink_close_to_linear(refs):
     r = refs["pink"]
     f_damper = fit(rigsim_response(PLANTS / "linear-damper.ini", r), r)
     f_default = fit(rigsim_response(PLANTS / "linear.ini", r), r)

@@ -20,7 +20,8 @@ Asserted (the issue's calibration bounds):
 - ilcrig with its own defaults (workflow.fit_model on the built-in
   identification multisine at the multisine's level, workflow.run_correction
   with the rig as the plant) beats the paper on each of the four cases:
-  rig 0 >= the paper's corrected fit, and by rig 3 >= 99.5 %.
+  rig 0 >= the paper's corrected fit, and by rig 3 (the best of rig 0 .. rig 3,
+  the drive ilcrig delivers) >= 99.5 %.
 
 The +-3 bounds of the corrected row are the issue's "if a plausible set
 allows it": docs/calibration.md gives the measured gap; they are printed,
@@ -36,7 +37,7 @@ import paperproc
 import pytest
 import rigfamily as rf
 from conftest import require_rigsim
-from ilcrig import paper, signals, workflow
+from ilcrig import paper, workflow
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANTS = ROOT / "hil" / "plants"

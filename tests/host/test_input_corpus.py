@@ -4,8 +4,9 @@ tests/data/inputs/manifest.json says for each case whether a reader must
 accept it (the drive is played: one response sample per drive sample) or
 refuse it (one line naming the problem, exit status 2), and why. ilcrig's
 reader (as ``ilcrig play`` reads a drive: ``io.read_signal(path,
-rate_hz=1000, unit="mm")`` and the default rig's limits) and rigsim
-(``build/rigsim --plant hil/plants/default.ini < case``) are held to the same
+rate_hz=1000, unit="mm")`` and the default limits, ilcrig.limits.DEFAULT_LIMITS,
+which are the linear rig's) and rigsim (``build/rigsim --plant
+hil/plants/linear.ini < case``, the linear rig, the default before issue 13) are held to the same
 verdicts.
 
 Where rigsim disagrees with a verdict, add the case to RIGSIM_DISAGREES

@@ -11,8 +11,8 @@ reference is corrected with ilcrig's default settings:
 (pink noise, the slow road with a pothole, the 0.2-100 Hz multisine) at 10 s;
 ``bench/robust_family.py`` runs all five at 20 s with 10 rig plays.
 
-On a hydraulic rig the standard amplitudes are beyond what the rig can do
-(pink at 5 mm rms needs ~3.6 m/s): each reference, and the identification
+On a hydraulic rig the standard amplitudes can be beyond what the rig can do
+(at the set's earlier amplitudes pink at 5 mm rms needed ~3.6 m/s): each reference, and the identification
 multisine, is scaled by the factor ``rigsim --capacity`` finds it trackable up
 to (demanded oil force within 1/1.3 of stall, spool within full command;
 :func:`rigfamily.scaled_references`), and the log says by how much.

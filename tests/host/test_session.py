@@ -170,8 +170,20 @@ def test_a_fault_names_the_frames_the_kernel_dropped(channel, monkeypatch, drops
         tgt.close()
     msg = str(exc.value)
     assert "at sample 100 of 5000; capture refused" in msg
-    tail = "; the kernel dropped 7 received frames during the play (net.core.netdev_max_backlog = 1000)"
+    tail = ("; the kernel dropped 7 received frames during the play (all interfaces; "
+            "net.core.netdev_max_backlog = 1000)")
     assert msg.endswith(tail) if said else "dropped" not in msg
+
+
+def test_softnet_drops_sums_the_second_column_over_cpus(tmp_path, monkeypatch):
+    f = tmp_path / "softnet_stat"
+    f.write_text("0000a1b2 0000000a 00000003 00000000\n00000010 000000ff 00000000 00000000\n")
+    monkeypatch.setattr(session, "_SOFTNET_STAT", str(f))
+    assert session._softnet_drops() == 0x0A + 0xFF
+    f.write_text("zz yy\n")
+    assert session._softnet_drops() is None
+    monkeypatch.setattr(session, "_SOFTNET_STAT", str(tmp_path / "missing"))
+    assert session._softnet_drops() is None
 
 
 def test_target_gone_mid_drive(channel):

@@ -84,7 +84,7 @@ static int fill(rig_socketcan_t *s)
     struct iovec iov[RIG_SOCKETCAN_BATCH];
     union {
         size_t align; /* a cmsghdr's alignment (it has a flexible array member) */
-        char buf[CMSG_SPACE(sizeof(uint32_t))];
+        char buf[2u * CMSG_SPACE(sizeof(uint64_t))]; /* room for one more than ours */
     } ctl[RIG_SOCKETCAN_BATCH];
     unsigned i;
     int n;
@@ -104,10 +104,13 @@ static int fill(rig_socketcan_t *s)
         return ((errno == EAGAIN) || (errno == EWOULDBLOCK) || (errno == EINTR)) ? 0 : -1;
     }
     for (i = 0; i < (unsigned)n; ++i) {
-        const struct cmsghdr *c = CMSG_FIRSTHDR(&msgs[i].msg_hdr);
+        struct cmsghdr *c;
         s->rx_len[i] = ((msgs[i].msg_hdr.msg_flags & MSG_TRUNC) != 0) ? 0u : msgs[i].msg_len;
-        if (c != NULL && c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-            memcpy(&s->rx_dropped, CMSG_DATA(c), sizeof s->rx_dropped);
+        for (c = CMSG_FIRSTHDR(&msgs[i].msg_hdr); c != NULL; c = CMSG_NXTHDR(&msgs[i].msg_hdr, c)) {
+            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL &&
+                c->cmsg_len >= CMSG_LEN(sizeof s->rx_dropped)) {
+                memcpy(&s->rx_dropped, CMSG_DATA(c), sizeof s->rx_dropped);
+            }
         }
     }
     s->rx_count = (unsigned)n;

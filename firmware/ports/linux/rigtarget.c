@@ -11,7 +11,8 @@
  * (default 80, 0 = normal scheduling) with all memory locked and the stack
  * prefaulted, pinned to --cpu N if given (rig_rt.h); a step the user is not
  * permitted gives one warning and the loop runs without it. At exit it prints
- * the late ticks and the worst lateness.
+ * the late ticks, the worst lateness and the frames the kernel would not send
+ * or dropped at its full receive queue.
  *
  * Exit: 0 after SIGINT/SIGTERM (safe ramp done) and after --help; 2 on usage
  * or plant-file errors (one line naming the option or the file, line and

@@ -75,6 +75,11 @@ _WINDOW_MARGIN = 64
 #: kernel). Every CAN frame passes it (vcan's, and a sender's own loopback
 #: copy on a real interface); past it the kernel drops frames without a word.
 _BACKLOG_SYSCTL = "/proc/sys/net/core/netdev_max_backlog"
+#: A window below this many samples (a small backlog) is warned about.
+_SMALL_WINDOW = 256
+#: Linux's per-CPU packet counters; the second column (hex) counts the frames
+#: dropped at a full backlog.
+_SOFTNET_STAT = "/proc/net/softnet_stat"
 #: Frames of that backlog left to everything else on the bus (other nodes'
 #: status and heartbeats).
 _BACKLOG_MARGIN = 64
@@ -517,7 +522,7 @@ def _softnet_drops() -> int | None:
     """Frames this machine's kernel has dropped at a full receive backlog, all
     CPUs (the second column of ``/proc/net/softnet_stat``), or None."""
     try:
-        with open("/proc/net/softnet_stat", encoding="ascii") as f:
+        with open(_SOFTNET_STAT, encoding="ascii") as f:
             return sum(int(line.split()[1], 16) for line in f if line.strip())
     except (OSError, ValueError, IndexError):
         return None
@@ -611,6 +616,7 @@ class Rig:
         self.faults = 0
         self.ramping = False
         self._status_time = 0.0
+        self._drops0: int | None = None  # the kernel's backlog drops when the play began
         self._listen(_LISTEN)
         self._wait_status()
         self._start_heartbeat()
@@ -636,6 +642,15 @@ class Rig:
                 backlog = _netdev_backlog()
                 if backlog is not None:
                     window_samples = min(window_samples, backlog - _BACKLOG_MARGIN)
+                    if window_samples < _SMALL_WINDOW:
+                        warnings.warn(
+                            f"net.core.netdev_max_backlog is {backlog}: the flow-control window "
+                            f"is {max(2, window_samples)} samples, too few for a steady play "
+                            "(the target may underrun); raise it: sudo sysctl -w "
+                            "net.core.netdev_max_backlog=2048",
+                            RuntimeWarning,
+                            stacklevel=2,
+                        )
         self.window = max(2, min(int(window_samples), self.capacity - _WINDOW_MARGIN))
 
     # ---------------------------------------------------------------- set-up
@@ -1079,6 +1094,7 @@ class Rig:
             self._counters["RIG_DRIVE"] = int((c0 + k[-1]) & 0x0F)
             report = progress if progress is not None else self.on_progress
             drive_id = self.codec.frame_id("RIG_DRIVE")
+            self._drops0 = _softnet_drops()  # before the preload, the largest burst
             try:
                 self._arm()
                 if force:  # ARMED: the write is taken (IDLE and ARMED only)
@@ -1170,7 +1186,6 @@ class Rig:
         nframes = len(frames)
         resp = streams[0]
         ahead = self._window_frames(len(streams) > 1)
-        drops0 = _softnet_drops()
         last_frame_time = time.monotonic()
         while any(s.expected < nframes for s in streams):
             room = min(nframes, resp.expected + ahead)
@@ -1197,17 +1212,10 @@ class Rig:
                     self._take(st, data[sel], dlc[sel])
                     got_response = True
             if fault:
-                drops = _softnet_drops()
-                lost = (
-                    f"; the kernel dropped {drops - drops0} received frames during the play "
-                    f"(net.core.netdev_max_backlog = {_netdev_backlog()})"
-                    if drops is not None and drops0 is not None and drops > drops0
-                    else ""
-                )
                 raise TargetFaultError(
                     f"target on {self.channel_info} node {self.node} went to FAULT "
                     f"({protocol.fault_names(self.faults)}) at sample "
-                    f"{2 * resp.expected} of {n}; capture refused{lost}"
+                    f"{2 * resp.expected} of {n}; capture refused{self._kernel_drops()}"
                 )
             if got_response:
                 last_frame_time = now
@@ -1255,6 +1263,17 @@ class Rig:
         st.raw[2 * expected + 1 : 2 * (expected + k) : 2] = v[st.signal + "1"]
         st.expected = expected + k
 
+    def _kernel_drops(self) -> str:
+        """``"; the kernel dropped N ..."`` when this machine's kernel dropped
+        received frames at a full backlog since the play began, else ``""``."""
+        drops = _softnet_drops()
+        if drops is None or self._drops0 is None or drops <= self._drops0:
+            return ""
+        return (
+            f"; the kernel dropped {drops - self._drops0} received frames during the play "
+            f"(all interfaces; net.core.netdev_max_backlog = {_netdev_backlog()})"
+        )
+
     def _sequence_error(
         self, seq: int, expected: int, *, arrived_later: bool, stream: _Stream
     ) -> NoReturn:
@@ -1290,7 +1309,7 @@ class Rig:
             f"{what} frame{'s' if lost > 1 else ''} lost: SEQ {expected}"
             f"{f'-{seq - 1}' if lost > 1 else ''} ({samples}"
             f"{'' if lost == 1 else ' onwards'}) never arrived, SEQ {seq} came next; "
-            "capture refused"
+            f"capture refused{self._kernel_drops()}"
         )
 
     def _stalled(self, sample: int, silent_s: float) -> None:
@@ -1302,6 +1321,7 @@ class Rig:
             raise CaptureError(
                 f"response stream stalled at sample {sample}: no response frame for "
                 f"{silent_s:.1f} s while the target reports {state}; capture refused"
+                f"{self._kernel_drops()}"
             )
         raise NoTargetError(
             f"target on {self.channel_info} node {self.node} stopped answering at sample "

@@ -68,7 +68,7 @@ MAX_DELAY_SAMPLES = 10
 #: Measured and predicted fit further apart than this (points) are reported.
 PREDICTION_TOLERANCE = 2.0
 #: Default rms of each stimulus kind, mm (the reference set's).
-DEFAULT_RMS_MM = signals.STANDARD_RMS_MM
+DEFAULT_RMS_MM = dict(signals.STANDARD_RMS_MM)
 
 Plant = Callable[[NDArray[np.float64]], ArrayLike]
 
