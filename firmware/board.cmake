@@ -18,6 +18,20 @@ include(ExternalProject)
 # Ir/tick is the board's figure); board.mts850.* build the hydraulic one.
 set(RIG_BOARD_PLANT ${CMAKE_SOURCE_DIR}/hil/plants/linear.ini CACHE FILEPATH
     "plant file whose coefficients the board image carries")
+# A build directory configured before the default rig became the hydraulic one
+# cached hil/plants/default.ini as the board's plant, by default, not by choice:
+# move it to linear.ini once (a later -DRIG_BOARD_PLANT=...default.ini stays).
+# (RIG_BOARD_NODE cached already: a build directory configured before, not a
+# first configure with -DRIG_BOARD_PLANT=...default.ini.)
+if(NOT RIG_BOARD_PLANT_SINCE_LINEAR)
+  if(DEFINED CACHE{RIG_BOARD_NODE} AND
+     RIG_BOARD_PLANT STREQUAL "${CMAKE_SOURCE_DIR}/hil/plants/default.ini")
+    message(STATUS "board: RIG_BOARD_PLANT was the old default (default.ini, now the "
+                   "hydraulic rig); set to hil/plants/linear.ini, the board's default")
+    set_property(CACHE RIG_BOARD_PLANT PROPERTY VALUE ${CMAKE_SOURCE_DIR}/hil/plants/linear.ini)
+  endif()
+  set(RIG_BOARD_PLANT_SINCE_LINEAR ON CACHE INTERNAL "RIG_BOARD_PLANT checked for the old default")
+endif()
 set(RIG_BOARD_NODE 1 CACHE STRING "CAN node id of the board image (1..31)")
 set(RIG_BOARD_BITRATE 1000000 CACHE STRING "CAN bit rate of the board image (500000 or 1000000)")
 # Coefficient sets a RATE_HZ write may select on the board (each divides the
