@@ -18,6 +18,12 @@ endfunction()
 rig_target_cmocka(test_crc8)
 rig_target_cmocka(test_target)
 target_link_libraries(test_target PRIVATE rig_params)
+# Golden hashes of every frame the single-axis target sends in scripted
+# sessions on linear.ini and default.ini (`test_target_golden --print` records them).
+rig_target_cmocka(test_target_golden)
+target_link_libraries(test_target_golden PRIVATE rig_params)
+target_include_directories(test_target_golden PRIVATE ${TT_DIR})
+target_compile_definitions(test_target_golden PRIVATE ILCRIG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # Every protocol constant the C code and can_dbc/rig.dbc both hold: parameter
 # ids, ranges (also the plant table's shared ones), frame ids, value tables,

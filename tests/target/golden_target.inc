@@ -1,0 +1,16 @@
+/* golden_target.inc - recorded by `build/test_target_golden --print` on 2026-12-17
+ * (before issue 18): plant, session, FNV-1a 64 of every frame sent, frames. */
+    { "hil/plants/linear.ini", "play", 0xeb817b3a120f460cull, 1318u },
+    { "hil/plants/linear.ini", "stroke", 0xe9200303450ae24dull, 1402u },
+    { "hil/plants/linear.ini", "underrun", 0xd75809612feb8835ull, 516u },
+    { "hil/plants/linear.ini", "heartbeat", 0x3a244180f5649aaeull, 648u },
+    { "hil/plants/linear.ini", "stop", 0xfaf56ac331389526ull, 814u },
+    { "hil/plants/linear.ini", "valve", 0x6ed428f0aa3e5aebull, 1151u },
+    { "hil/plants/linear.ini", "params", 0xc4e6ce9c59a9214dull, 48u },
+    { "hil/plants/default.ini", "play", 0x0cf0b24da5168b82ull, 1318u },
+    { "hil/plants/default.ini", "stroke", 0x26ece540e53fc7cbull, 1402u },
+    { "hil/plants/default.ini", "underrun", 0x54800569f4655432ull, 516u },
+    { "hil/plants/default.ini", "heartbeat", 0x47e6cdf813784211ull, 648u },
+    { "hil/plants/default.ini", "stop", 0x4aac2549b3da6ddcull, 814u },
+    { "hil/plants/default.ini", "valve", 0x02576bce02e892baull, 1151u },
+    { "hil/plants/default.ini", "params", 0x6ac3408d3cd3590cull, 48u },
