@@ -1,7 +1,9 @@
 /* Golden hashes of everything the single-axis target sends: scripted sessions
- * (a play to DONE and STOP, a stroke fault and its ramp, an underrun, a
- * heartbeat loss, a STOP mid-drive, the valve stream, every parameter read
- * but PROTOCOL_VERSION) on the linear rig and the default (hydraulic) rig,
+ * (a play to DONE and STOP, a stroke fault and its ramp, a velocity fault, an
+ * underrun, a heartbeat loss, a STOP mid-drive, the valve stream, every
+ * parameter read but PROTOCOL_VERSION) on the linear rig, the default
+ * (hydraulic) rig and the hydraulic damper rig with a load cell (there also
+ * the force stream),
  * each frame's id, length and bytes folded into one FNV-1a 64 hash per
  * session. It pins the target's single-axis behaviour frame for frame, so a
  * change meant to leave it alone (issue 18's N axes, with N = 1) must leave
@@ -192,6 +194,21 @@ static void run_session(sess_t *s, const char *name)
         ticks(s, 6000u, true);
         assert_int_equal(rig_target_state(&s->t), RIG_STATE_FAULT);
         assert_true((rig_target_faults(&s->t) & RIG_FAULT_STROKE_LIMIT) != 0u);
+    } else if (strcmp(name, "velocity") == 0) { /* a 50 mm jump in one sample */
+        cmd(s, RIG_CMD_ARM, 0u);
+        drive(s, 0, MM(50));
+        drive(s, MM(50), MM(50));
+        cmd(s, RIG_CMD_START, 4u);
+        ticks(s, 3000u, true);
+        assert_int_equal(rig_target_state(&s->t), RIG_STATE_FAULT);
+        assert_true((rig_target_faults(&s->t) & RIG_FAULT_VELOCITY_LIMIT) != 0u);
+    } else if (strcmp(name, "force") == 0) { /* the load cell's stream beside the response */
+        param(s, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_FORCE, 1);
+        cmd(s, RIG_CMD_ARM, 0u);
+        preload(s, 500u, 3);
+        cmd(s, RIG_CMD_START, 1000u);
+        ticks(s, 1200u, true);
+        assert_int_equal(rig_target_state(&s->t), RIG_STATE_DONE);
     } else if (strcmp(name, "underrun") == 0) { /* 100 frames for a 10,000-sample drive */
         cmd(s, RIG_CMD_ARM, 0u);
         preload(s, 100u, 5);
@@ -256,9 +273,11 @@ static void test_golden_sessions(void **state)
     }
 }
 
-static const char *const plants[] = { "hil/plants/linear.ini", "hil/plants/default.ini" };
-static const char *const sessions[] = { "play", "stroke", "underrun", "heartbeat",
-                                        "stop", "valve",  "params" };
+/* The sessions each plant runs; the force stream only where there is a load cell. */
+static const char *const sessions[] = { "play",      "stroke", "velocity", "underrun",
+                                        "heartbeat", "stop",   "valve",    "params" };
+static const char *const plants[] = { "hil/plants/linear.ini", "hil/plants/default.ini",
+                                      "hil/plants/mts850-damper.ini" };
 
 int main(int argc, char **argv)
 {
@@ -266,11 +285,13 @@ int main(int argc, char **argv)
     if (argc > 1 && strcmp(argv[1], "--print") == 0) {
         size_t p, k;
         for (p = 0; p < sizeof plants / sizeof plants[0]; ++p) {
-            for (k = 0; k < sizeof sessions / sizeof sessions[0]; ++k) {
+            const size_t nk = sizeof sessions / sizeof sessions[0] + (p == 2u ? 1u : 0u);
+            for (k = 0; k < nk; ++k) {
+                const char *name = (k < nk - (p == 2u ? 1u : 0u)) ? sessions[k] : "force";
                 sess_t *s = &g_s;
                 open_session(s, plants[p], true);
-                run_session(s, sessions[k]);
-                printf("    { \"%s\", \"%s\", 0x%016llxull, %uu },\n", plants[p], sessions[k],
+                run_session(s, name);
+                printf("    { \"%s\", \"%s\", 0x%016llxull, %uu },\n", plants[p], name,
                        (unsigned long long)s->hash, (unsigned)s->frames);
             }
         }
