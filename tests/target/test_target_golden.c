@@ -202,13 +202,6 @@ static void run_session(sess_t *s, const char *name)
         ticks(s, 3000u, true);
         assert_int_equal(rig_target_state(&s->t), RIG_STATE_FAULT);
         assert_true((rig_target_faults(&s->t) & RIG_FAULT_VELOCITY_LIMIT) != 0u);
-    } else if (strcmp(name, "force") == 0) { /* the load cell's stream beside the response */
-        param(s, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_FORCE, 1);
-        cmd(s, RIG_CMD_ARM, 0u);
-        preload(s, 500u, 3);
-        cmd(s, RIG_CMD_START, 1000u);
-        ticks(s, 1200u, true);
-        assert_int_equal(rig_target_state(&s->t), RIG_STATE_DONE);
     } else if (strcmp(name, "underrun") == 0) { /* 100 frames for a 10,000-sample drive */
         cmd(s, RIG_CMD_ARM, 0u);
         preload(s, 100u, 5);
@@ -232,8 +225,11 @@ static void run_session(sess_t *s, const char *name)
         cmd(s, RIG_CMD_STOP, 0u);
         ticks(s, 3000u, true);
         assert_int_equal(rig_target_state(&s->t), RIG_STATE_DONE);
-    } else if (strcmp(name, "valve") == 0) { /* the valve stream beside the response */
-        param(s, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1);
+    } else if (strcmp(name, "valve") == 0 || strcmp(name, "force") == 0) {
+        /* the valve's or the load cell's stream beside the response */
+        const bool force = name[0] == 'f';
+        param(s, RIG_PARAM_OP_WRITE, force ? RIG_PARAM_STREAM_FORCE : RIG_PARAM_STREAM_VALVE, 1);
+        assert_true(force ? s->t.stream_force : s->t.stream_valve);
         cmd(s, RIG_CMD_ARM, 0u);
         preload(s, 500u, 3);
         cmd(s, RIG_CMD_START, 1000u);
