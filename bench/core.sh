@@ -5,7 +5,8 @@
 #    (bench/core/all-features.ini; goal <= 1000 Ir/tick), and with every
 #    feature of the hydraulic rig on (bench/core/all-physics.ini: orifice-law
 #    valve with lap, chambers, leakage, friction, damper, spring, load cell,
-#    at the substeps its oil column needs; goal <= 2500 Ir/tick);
+#    at the substeps its oil column needs; goal <= 2500 Ir/tick), and of the
+#    default rig (hil/plants/default.ini, 20 substeps at 1 kHz; no goal);
 #  - text/data/bss of the Cortex-M4 soft-float build of the loop's modules
 #    (arm-none-eabi-size), and of all of firmware/core.
 # Usage: bench/core.sh [BUILD_DIR]   (default build/, made by `make`)
@@ -21,12 +22,14 @@ ir_per_tick() { # PLANT GOAL
   valgrind --tool=callgrind --callgrind-out-file="$out/cg" --toggle-collect=rig_loop_step \
     "$build/bench_core" "$1" $ticks >"$out/stdout" 2>"$out/log"
   ir=$(callgrind_annotate "$out/cg" 2>/dev/null | awk '/PROGRAM TOTALS/ && !done {gsub(",","",$1); print $1; done=1}')
-  echo "rig_loop_step, $1: $ir Ir over $ticks ticks = $((ir / ticks)) Ir/tick; goal <= $2"
+  local goal=${2:+goal <= $2}
+  echo "rig_loop_step, $1: $ir Ir over $ticks ticks = $((ir / ticks)) Ir/tick; ${goal:-no goal}"
   echo "  ($(cat "$out/stdout"); x86-64 $(cc --version | head -1),"\
        "$(grep -m1 CMAKE_BUILD_TYPE:STRING "$build/CMakeCache.txt" | cut -d= -f2) build)"
 }
 ir_per_tick bench/core/all-features.ini 1000
 ir_per_tick bench/core/all-physics.ini 2500
+ir_per_tick hil/plants/default.ini ""  # the default rig: no goal, a figure
 
 flags=(-std=c99 -mcpu=cortex-m4 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections -DNDEBUG)
 loop=(rig_fixed rig_pid rig_valve rig_actuator rig_hydraulic rig_sensor rig_limits
