@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <poll.h>
 #include <string.h>
@@ -209,6 +210,18 @@ int rig_socketcan_flush(rig_socketcan_t *s)
     i = s->tx_count;
     s->tx_count = 0u;
     return (sent == i) ? 0 : -1;
+}
+
+uint32_t rig_socketcan_rx_dropped(const rig_socketcan_t *s)
+{
+    uint32_t mem[SK_MEMINFO_VARS];
+    socklen_t len = sizeof mem;
+    uint32_t n = s->rx_dropped;
+    if (s->fd >= 0 && getsockopt(s->fd, SOL_SOCKET, SO_MEMINFO, mem, &len) == 0 &&
+        len >= (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mem[0]) && mem[SK_MEMINFO_DROPS] > n) {
+        n = mem[SK_MEMINFO_DROPS];
+    }
+    return n;
 }
 
 void rig_socketcan_close(rig_socketcan_t *s)

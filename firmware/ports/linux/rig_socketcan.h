@@ -42,6 +42,9 @@ int rig_socketcan_send(rig_socketcan_t *s, uint32_t id, const uint8_t *data, uin
 /* Sends every queued frame, in order; 0, or -1 (the frames the kernel would
  * not take counted in tx_dropped). */
 int rig_socketcan_flush(rig_socketcan_t *s);
+/* Frames the kernel dropped at our full receive queue so far: the socket's
+ * own count (SO_MEMINFO, Linux >= 4.7), else the last SO_RXQ_OVFL stamp. */
+uint32_t rig_socketcan_rx_dropped(const rig_socketcan_t *s);
 /* Flushes, then closes. */
 void rig_socketcan_close(rig_socketcan_t *s);
 

@@ -446,7 +446,7 @@ int main(int argc, char **argv)
             (unsigned)rig_target_faults(&g_target),
             (unsigned long)rig_target_counters(&g_target)->late_ticks,
             (unsigned long)rig_target_counters(&g_target)->worst_lateness_us,
-            (unsigned long)port.can.tx_dropped, (unsigned long)port.can.rx_dropped);
+            (unsigned long)port.can.tx_dropped, (unsigned long)rig_socketcan_rx_dropped(&port.can));
     rig_socketcan_close(&port.can);
     return (port.bus_errno != 0) ? 1 : 0;
 }
