@@ -189,7 +189,7 @@ def test_malformed_frames_are_counted_and_nothing_moves(session):
 
 def test_frames_the_kernel_drops_at_the_targets_queue_are_counted(session, vcan):
     """A stopped target's receive queue overflows; the kernel's count of the frames
-    it dropped there (SO_RXQ_OVFL) is in the target's stop line."""
+    it dropped there (the socket's SO_MEMINFO) is in the target's stop line."""
     import socket
     import struct
 
@@ -205,10 +205,9 @@ def test_frames_the_kernel_drops_at_the_targets_queue_are_counted(session, vcan)
                 s.send(frame)
     finally:
         os.kill(t.proc.pid, signal.SIGCONT)
-    # The kernel stamps its drop count on the frames it queues after a drop: the
-    # next frame read carries it. A parameter read is answered only after the
-    # target has read every frame queued before the request; one sent while the
-    # queue is still full is dropped too, so it is asked again.
+    # The target still answers once it has read its queue: a parameter read is
+    # answered only after every frame queued before the request; one sent while
+    # the queue is still full is dropped too, so it is asked again.
     for attempt in range(5):
         try:
             assert h.param("READ", "RATE_HZ", timeout=3.0)["RATE_HZ"] == 1000

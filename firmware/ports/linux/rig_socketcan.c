@@ -56,12 +56,6 @@ int rig_socketcan_open(rig_socketcan_t *s, const char *channel, uint8_t node)
             (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &size, sizeof size);
         }
     }
-    {
-        /* the kernel's count of frames dropped at our full receive queue, on
-         * every record (rx_dropped) */
-        int one = 1;
-        (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one);
-    }
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
     addr.can_ifindex = ifr.ifr_ifindex;
@@ -83,10 +77,6 @@ static int fill(rig_socketcan_t *s)
 {
     struct mmsghdr msgs[RIG_SOCKETCAN_BATCH];
     struct iovec iov[RIG_SOCKETCAN_BATCH];
-    union {
-        size_t align; /* a cmsghdr's alignment (it has a flexible array member) */
-        char buf[2u * CMSG_SPACE(sizeof(uint64_t))]; /* room for one more than ours */
-    } ctl[RIG_SOCKETCAN_BATCH];
     unsigned i;
     int n;
     memset(msgs, 0, sizeof msgs);
@@ -95,8 +85,6 @@ static int fill(rig_socketcan_t *s)
         iov[i].iov_len = sizeof s->rx[i];
         msgs[i].msg_hdr.msg_iov = &iov[i];
         msgs[i].msg_hdr.msg_iovlen = 1;
-        msgs[i].msg_hdr.msg_control = ctl[i].buf;
-        msgs[i].msg_hdr.msg_controllen = sizeof ctl[i].buf;
     }
     s->rx_count = 0u;
     s->rx_next = 0u;
@@ -105,14 +93,7 @@ static int fill(rig_socketcan_t *s)
         return ((errno == EAGAIN) || (errno == EWOULDBLOCK) || (errno == EINTR)) ? 0 : -1;
     }
     for (i = 0; i < (unsigned)n; ++i) {
-        struct cmsghdr *c;
         s->rx_len[i] = ((msgs[i].msg_hdr.msg_flags & MSG_TRUNC) != 0) ? 0u : msgs[i].msg_len;
-        for (c = CMSG_FIRSTHDR(&msgs[i].msg_hdr); c != NULL; c = CMSG_NXTHDR(&msgs[i].msg_hdr, c)) {
-            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL &&
-                c->cmsg_len >= CMSG_LEN(sizeof s->rx_dropped)) {
-                memcpy(&s->rx_dropped, CMSG_DATA(c), sizeof s->rx_dropped);
-            }
-        }
     }
     s->rx_count = (unsigned)n;
     return n > 0;
@@ -216,12 +197,11 @@ uint32_t rig_socketcan_rx_dropped(const rig_socketcan_t *s)
 {
     uint32_t mem[SK_MEMINFO_VARS];
     socklen_t len = sizeof mem;
-    uint32_t n = s->rx_dropped;
     if (s->fd >= 0 && getsockopt(s->fd, SOL_SOCKET, SO_MEMINFO, mem, &len) == 0 &&
-        len >= (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mem[0]) && mem[SK_MEMINFO_DROPS] > n) {
-        n = mem[SK_MEMINFO_DROPS];
+        len >= (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mem[0])) {
+        return mem[SK_MEMINFO_DROPS];
     }
-    return n;
+    return 0u;
 }
 
 void rig_socketcan_close(rig_socketcan_t *s)

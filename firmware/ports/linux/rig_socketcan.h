@@ -19,10 +19,6 @@
 typedef struct rig_socketcan {
     int fd;
     uint32_t tx_dropped; /* monotonic: frames the kernel would not take */
-    uint32_t rx_dropped; /* monotonic: frames the kernel dropped at our full
-                            receive queue (SO_RXQ_OVFL: the count the kernel
-                            stamped on the last frame read, so a drop shows
-                            from the first frame queued after it) */
     struct can_frame rx[RIG_SOCKETCAN_BATCH];
     unsigned rx_len[RIG_SOCKETCAN_BATCH]; /* bytes of each record read */
     unsigned rx_count, rx_next;           /* read by the last recvmmsg, handed out */
@@ -43,7 +39,7 @@ int rig_socketcan_send(rig_socketcan_t *s, uint32_t id, const uint8_t *data, uin
  * not take counted in tx_dropped). */
 int rig_socketcan_flush(rig_socketcan_t *s);
 /* Frames the kernel dropped at our full receive queue so far: the socket's
- * own count (SO_MEMINFO, Linux >= 4.7), else the last SO_RXQ_OVFL stamp. */
+ * own count (SO_MEMINFO, Linux >= 4.7; 0 where the kernel cannot say). */
 uint32_t rig_socketcan_rx_dropped(const rig_socketcan_t *s);
 /* Flushes, then closes. */
 void rig_socketcan_close(rig_socketcan_t *s);

@@ -75,14 +75,14 @@ _WINDOW_MARGIN = 64
 #: kernel). Every CAN frame passes it (vcan's, and a sender's own loopback
 #: copy on a real interface); past it the kernel drops frames without a word.
 _BACKLOG_SYSCTL = "/proc/sys/net/core/netdev_max_backlog"
+#: Frames of that backlog left to everything else on the bus (other nodes'
+#: status and heartbeats).
+_BACKLOG_MARGIN = 64
 #: A window below this many samples (a small backlog) is warned about.
 _SMALL_WINDOW = 256
 #: Linux's per-CPU packet counters; the second column (hex) counts the frames
 #: dropped at a full backlog.
 _SOFTNET_STAT = "/proc/net/softnet_stat"
-#: Frames of that backlog left to everything else on the bus (other nodes'
-#: status and heartbeats).
-_BACKLOG_MARGIN = 64
 
 #: Linux's SO_RCVBUFFORCE (asm-generic/socket.h), which CPython's socket module
 #: does not define: a receive buffer past ``net.core.rmem_max`` (CAP_NET_ADMIN).
