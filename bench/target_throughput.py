@@ -18,6 +18,7 @@ play uses in each direction (goal >= 0.5, moonshot 0.8).
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -49,16 +50,27 @@ def raw_frames_per_s(channel: str = "vcan0", seconds: float = 10.0) -> float:
         return sum(1 for _ in log) / dt
 
 
-def play_samples_per_s(n: int, channel: str = "vcan0") -> tuple[float, float]:
+def cpu_s(pid: int) -> tuple[float, float]:
+    """User and system CPU seconds of process `pid` so far (/proc/PID/stat)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    tick = os.sysconf("SC_CLK_TCK")
+    return int(fields[11]) / tick, int(fields[12]) / tick
+
+
+def play_samples_per_s(n: int, channel: str = "vcan0") -> tuple[float, float, list[float]]:
     drive = 5.0 * np.sin(2 * np.pi * 2.0 * np.arange(n) / 1000.0)
-    with targets.TargetProcess(channel, node=9), session.Rig.open("socketcan", channel,
-                                                                   node=9) as rig:
+    with targets.TargetProcess(channel, node=9) as target, session.Rig.open(
+            "socketcan", channel, node=9) as rig:
         rig.play(drive[:2000])  # warm up: imports, first ARM
+        host0, target0 = cpu_s(os.getpid()), cpu_s(target.proc.pid)
         t0 = time.monotonic()
         y = rig.play(drive)
         dt = time.monotonic() - t0
+        host1, target1 = cpu_s(os.getpid()), cpu_s(target.proc.pid)
     assert y.size == n
-    return n / dt, dt
+    cpu = [b - a for a, b in zip((*host0, *target0), (*host1, *target1))]
+    return n / dt, dt, cpu
 
 
 def main() -> int:
@@ -67,13 +79,16 @@ def main() -> int:
     # minutes apart) far more than a play does: measured just before and just
     # after the play, and the mean of the two taken.
     raw_before = raw_frames_per_s()
-    rate, dt = play_samples_per_s(n)
+    rate, dt, cpu = play_samples_per_s(n)
     raw_after = raw_frames_per_s()
     raw = (raw_before + raw_after) / 2.0
     print(f"raw vcan (cangen -g 0 -p 10 -L 8, counted by candump, 10 s): {raw_before:.0f} frames/s "
           f"before the play, {raw_after:.0f} after, mean {raw:.0f}")
     print(f"free-run play, {n} samples in {dt:.2f} s: {rate:.0f} samples/s each way "
           f"({rate / 2:.0f} drive + {rate / 2:.0f} response frames/s)")
+    print(f"CPU during the play, s (user + system): host {cpu[0]:.2f} + {cpu[1]:.2f}, "
+          f"target {cpu[2]:.2f} + {cpu[3]:.2f}, over {dt:.2f} s on "
+          f"{os.cpu_count()} CPUs")
     print(f"share of the raw rate: samples/s / (2 x raw frames/s) = {rate / (2 * raw):.2f} "
           "(goal >= 0.5, moonshot 0.8)")
     return 0
