@@ -10,7 +10,9 @@ Run under hil/with-vcan (bench/target-bench does):
    (`ilcrig.session.Rig.play`, the path `ilcrig play` and `correct` take) on
    `build/rigtarget --free-run` with its defaults: the host sends N drive
    samples and receives N response samples, two per frame each way; samples/s
-   each way = N / time.
+   each way = N / time. Also the user and system CPU the host (this process)
+   and the target took during the play (/proc/PID/stat): which side, and
+   whether the kernel, bounds it.
 
 The figure: samples/s / (2 x raw frames/s), the share of the raw frame rate a
 play uses in each direction (goal >= 0.5, moonshot 0.8).
