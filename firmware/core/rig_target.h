@@ -26,7 +26,8 @@
 #ifndef RIG_TARGET_BUFFER_SAMPLES
 #define RIG_TARGET_BUFFER_SAMPLES 2048u
 #endif
-#define RIG_TARGET_STATUS_PERIOD_US 50000u
+/* RIG_STATUS and the RIG_COUNTERS pages: the DBC's cycle time (50 ms). */
+#define RIG_TARGET_STATUS_PERIOD_US (RIG_CAN_RIG_STATUS_CYCLE_TIME_MS * 1000u)
 /* Free-run only: the buffer empty this long (or the heartbeat timeout, if that
  * is longer) means the host hung mid-play: UNDERRUN. A free-run target waits
  * for the host's next sample without stepping the rig, so a slow host is

@@ -339,6 +339,9 @@ def test_realtime_with_the_right_runs_sched_fifo(vcan, tmp_path):
     try:
         idle = "shallow" if can_hold else "any"
         assert f"mode=real-time sched=fifo:80 mem=locked idle={idle}" in t.ready, t.ready
+        # worst-case bus load at 1 kHz, 1 Mbit/s: drive and response streams,
+        # status, counters and heartbeat (can_dbc/PROTOCOL.md, "Bus load")
+        assert t.ready.split()[-1] == "busload=15.5%", t.ready
     finally:
         assert t.stop() == 0
     warnings = [ln for ln in t.proc_stderr.splitlines() if "warning" in ln]

@@ -99,6 +99,28 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
         if dbc != c:
             bad.append(f"{msg_name}.{sig}: value table {c} in C, {dbc} in the DBC")
 
+    # worst-case bus load: the C figure against one from the DBC's lengths,
+    # cycle times and counter pages (frame bits: Davis et al. 2007)
+    def frame_bits(n: int) -> int:
+        return 47 + 8 * n + (34 + 8 * n - 1) // 4
+
+    def msg(name: str) -> cantools.database.Message:
+        return db.get_message_by_name(name)
+
+    pages = len({i for s in msg("RIG_COUNTERS").signals for i in (s.multiplexer_ids or [])})
+    periodic2 = sum(2 * (1000 // msg(n).cycle_time) * frame_bits(msg(n).length) * k
+                    for n, k in (("RIG_STATUS", 1), ("RIG_COUNTERS", pages), ("RIG_HEARTBEAT", 1)))
+    c_loads = [tuple(int(x) for x in r[1:]) for r in rows if r[0] == "busload"]
+    for rate, axes, valve, force, bits in c_loads:
+        streams = [("RIG_DRIVE", axes), ("RIG_RESPONSE", axes), ("RIG_VALVE", valve),
+                   ("RIG_FORCE", force)]
+        two_s = sum(k * frame_bits(msg(n).length) * rate for n, k in streams) + periodic2
+        if bits != (two_s + 1) // 2:
+            bad.append(f"bus load at {rate} Hz, {axes} axes, valve {valve}, force {force}: "
+                       f"{bits} bit/s in C, {(two_s + 1) // 2} from the DBC")
+    if not c_loads:
+        bad.append("dump_tables printed no bus load")
+
     doc = open(protocol_md, encoding="utf-8").read()
     doc_rows = {m.group(2): (int(m.group(1)), m.group(3)) for m in
                 re.finditer(r"^\| (\d+) \| ([A-Z_]+) \| [^|]+ \| [^|]+ \| ([^|]+) \|$", doc, re.M)}
@@ -115,7 +137,8 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
     if bad:
         return 1
     print(f"check_dbc: {len(c_params)} parameters, {len(SHARED)} shared plant ranges, "
-          f"{len(c_frames)} frames, {len(c_choices)} value-table entries and version "
+          f"{len(c_frames)} frames, {len(c_choices)} value-table entries, {len(c_loads)} bus "
+          f"loads and version "
           f"{c_version[0]} agree with {dbc_path} and {protocol_md}")
     return 0
 

@@ -5,9 +5,11 @@
  *   param NAME ID ACCESS MIN MAX           rig_proto_params.h, raw wire units
  *   plant KEY MIN MAX                      the plant table (rig_params.h)
  *   frame NAME ID LENGTH                   the message kinds of rig_proto.h
- *   choice SIGNAL NAME VALUE               the value tables the C enums use */
+ *   choice SIGNAL NAME VALUE               the value tables the C enums use
+ *   busload RATE AXES VALVE FORCE BITS     rig_busload_bits_per_s, worst case */
 #include <stdio.h>
 
+#include "rig_busload.h"
 #include "rig_params.h"
 #include "rig_target.h"
 
@@ -57,6 +59,10 @@ int main(void)
         { "STATE", "DONE", RIG_STATE_DONE },
         { "STATE", "FAULT", RIG_STATE_FAULT },
     };
+    static const rig_busload_cfg_t loads[] = {
+        { 1000u, 1u, 0u, 0u }, { 5000u, 1u, 1u, 1u }, { 1001u, 1u, 1u, 0u },
+        { 250u, 1u, 0u, 1u },  { 1000u, 4u, 0u, 0u },
+    };
     unsigned k;
     printf("version %d\n", RIG_PROTO_VERSION);
     RIG_PROTO_PARAM_LIST(DUMP_PARAM)
@@ -70,6 +76,11 @@ int main(void)
     }
     for (k = 0u; k < sizeof choices / sizeof choices[0]; ++k) {
         printf("choice %s %s %d\n", choices[k].signal, choices[k].name, choices[k].value);
+    }
+    for (k = 0u; k < sizeof loads / sizeof loads[0]; ++k) {
+        printf("busload %lu %u %u %u %llu\n", (unsigned long)loads[k].rate_hz,
+               (unsigned)loads[k].axes, (unsigned)loads[k].valve, (unsigned)loads[k].force,
+               (unsigned long long)rig_busload_bits_per_s(&loads[k]));
     }
     return 0;
 }

@@ -16,6 +16,8 @@ function(rig_target_cmocka name)
 endfunction()
 
 rig_target_cmocka(test_crc8)
+# Worst-case bus load (rig_busload.h) against its stated figures.
+rig_target_cmocka(test_busload)
 rig_target_cmocka(test_target)
 target_link_libraries(test_target PRIVATE rig_params)
 # Golden hashes of every frame the single-axis target sends in scripted

@@ -28,6 +28,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "rig_busload.h"
 #include "rig_cli.h"
 #include "rig_coeffs.h"
 #include "rig_rt.h"
@@ -237,6 +238,7 @@ int main(int argc, char **argv)
     rig_target_config_t cfg;
     rig_port_t rport;
     struct sigaction sa;
+    uint32_t busload; /* worst case at the nominal bit rate, 0.1 % */
     enum {
         OPT_CHANNEL = RIG_CLI_LONG_ONLY,
         OPT_NODE,
@@ -361,13 +363,18 @@ int main(int argc, char **argv)
     if (!free_run) {
         rig_rt_setup("rigtarget", (int)rt_priority, (int)cpu, &rt);
     }
+    {
+        const rig_busload_cfg_t bl = { coeffs.rate_hz, 1u, 0u, 0u };
+        busload = rig_busload_permille(rig_busload_bits_per_s(&bl), RIG_BUSLOAD_NOMINAL_BITRATE);
+    }
     printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s idle=%s "
-           "buffer=%u ids=0x%03lx..0x%03lx\n",
+           "buffer=%u ids=0x%03lx..0x%03lx busload=%lu.%lu%%\n",
            channel, node, (unsigned long)coeffs.rate_hz, free_run ? "free-run" : "real-time",
            rt.priority > 0 ? "fifo:" : "normal:", rt.priority, rt.locked ? "locked" : "pageable",
            rt.awake ? "shallow" : "any", (unsigned)RIG_TARGET_BUFFER_SAMPLES,
            (unsigned long)rig_proto_id(RIG_MSG_COMMAND, (uint8_t)node),
-           (unsigned long)rig_proto_id(RIG_MSG_FORCE, (uint8_t)node));
+           (unsigned long)rig_proto_id(RIG_MSG_FORCE, (uint8_t)node),
+           (unsigned long)(busload / 10u), (unsigned long)(busload % 10u));
     fflush(stdout);
 
     {
