@@ -27,6 +27,12 @@ uint64_t rig_busload_bits_per_s(const rig_busload_cfg_t *cfg)
     return (two_s + 1u) / 2u;
 }
 
+int rig_busload_fits(const rig_busload_cfg_t *cfg, uint32_t bitrate)
+{
+    return (bitrate == 0u) ||
+           (rig_busload_bits_per_s(cfg) * 100u <= (uint64_t)bitrate * RIG_BUSLOAD_MAX_PERCENT);
+}
+
 uint32_t rig_busload_permille(uint64_t bits_per_s, uint32_t bitrate)
 {
     RIG_ASSERT(bitrate > 0u);

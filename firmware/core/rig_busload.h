@@ -29,6 +29,13 @@
  * known (vcan has none), bit/s. */
 #define RIG_BUSLOAD_NOMINAL_BITRATE 1000000u
 
+/* The bit rates a plant file's target.bus_bitrate may give, bit/s (classic
+ * CAN: 10 kbit/s .. 1 Mbit/s), and the largest worst-case load a target
+ * accepts on a bus of known bit rate, percent. */
+#define RIG_BUSLOAD_BITRATE_MIN 10000u
+#define RIG_BUSLOAD_BITRATE_MAX 1000000u
+#define RIG_BUSLOAD_MAX_PERCENT 60
+
 /* What a target sends and receives, per tick and per cycle. */
 typedef struct rig_busload_cfg {
     uint32_t rate_hz; /* control tick, Hz (two samples a stream frame) */
@@ -42,6 +49,10 @@ uint32_t rig_busload_frame_bits(uint32_t dlc);
 
 /* Worst-case bits per second of the traffic `cfg` describes (rounded up). */
 uint64_t rig_busload_bits_per_s(const rig_busload_cfg_t *cfg);
+
+/* 1 when `cfg`'s worst-case load is at most RIG_BUSLOAD_MAX_PERCENT of
+ * `bitrate`, or `bitrate` is 0 (not known: not checked); else 0. */
+int rig_busload_fits(const rig_busload_cfg_t *cfg, uint32_t bitrate);
 
 /* `bits_per_s` in tenths of a percent of `bitrate` (> 0), rounded to nearest. */
 uint32_t rig_busload_permille(uint64_t bits_per_s, uint32_t bitrate);

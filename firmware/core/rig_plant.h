@@ -47,6 +47,7 @@ typedef struct rig_coeffs {
                                    defaults): the ceiling of run-time writes */
     rig_limits_t limits;       /* software limits the target enforces */
     uint32_t heartbeat_timeout_ms;
+    uint32_t bus_bitrate; /* bit/s of the target's CAN bus; 0: not known (rig_busload.h) */
 } rig_coeffs_t;
 
 typedef struct rig_loop {

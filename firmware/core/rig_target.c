@@ -4,6 +4,7 @@
  * can_dbc/PROTOCOL.md. */
 #include <stddef.h>
 
+#include "rig_busload.h"
 #include "rig_fixed.h"
 #include "rig_target_internal.h"
 
@@ -530,6 +531,14 @@ rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *
         (port->vt->tx == NULL) || (cfg->node < RIG_PROTO_NODE_MIN) ||
         (cfg->node > RIG_PROTO_NODE_MAX) || (coeffs->rate_hz == 0u)) {
         return RIG_TARGET_E_ARG;
+    }
+    {
+        /* a bus of known bit rate that cannot carry the play (rig_busload.h);
+         * the start-up conversion refuses it first, with the plant file's line */
+        const rig_busload_cfg_t bl = { coeffs->rate_hz, 1u, 0u, 0u };
+        if (!rig_busload_fits(&bl, coeffs->bus_bitrate)) {
+            return RIG_TARGET_E_ARG;
+        }
     }
     t->cfg = *cfg;
     t->port = *port;

@@ -7,7 +7,7 @@ set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_valve.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_actuator.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_hydraulic.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_sensor.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_limits.c
-    ${CMAKE_SOURCE_DIR}/firmware/core/rig_loop.c
+    ${CMAKE_SOURCE_DIR}/firmware/core/rig_loop.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_busload.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_params.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_zoh.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_hyd_phys.c
@@ -27,6 +27,7 @@ foreach(t test_core_blocks test_core_loop test_golden test_hydraulic)
     else()
       target_sources(${t}${variant} PRIVATE ${RIG_CORE_TEST_SOURCES})
       target_include_directories(${t}${variant} PRIVATE ${CMAKE_SOURCE_DIR}/firmware/core
+                                 ${CMAKE_SOURCE_DIR}/firmware/generated
                                  ${CMAKE_SOURCE_DIR}/firmware/ports/common)
       target_compile_options(${t}${variant} PRIVATE ${RIG_SAN_FLAGS} -O1)
       target_link_options(${t}${variant} PRIVATE ${RIG_SAN_FLAGS})

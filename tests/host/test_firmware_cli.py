@@ -77,6 +77,34 @@ def test_rigsim_bad_values(args, needle):
     usage_error("rigsim", args, needle)
 
 
+@pytest.mark.parametrize("prog", ["rigtarget", "rigsim"])
+@pytest.mark.parametrize("rate, bitrate, ok", [(5000, 500000, False), (2075, 500000, False),
+                                               (2074, 500000, True), (5000, 1000000, False),
+                                               (4296, 1000000, True)])
+def test_a_bus_that_cannot_carry_the_rate_is_refused(prog, rate, bitrate, ok, tmp_path):
+    """With target.bus_bitrate set, a rate whose worst-case bus load is above 60 %
+    of it is refused at start-up (one line naming the key's line, exit 2);
+    within it, the program goes on (rigtarget to its CAN socket, rigsim plays)."""
+    plant = tmp_path / "bus.ini"
+    plant.write_text(f"rate_hz = {rate}\n# the lab's bus\ntarget.bus_bitrate = {bitrate}\n")
+    if prog == "rigtarget":
+        p = run(prog, "--plant", str(plant), "--channel", "nonexistent-can9")
+    else:
+        exe = ROOT / "build" / prog
+        p = subprocess.run([str(exe), "--plant", str(plant)], capture_output=True, text=True,
+                           input=f"time_s,drive_mm\n0,0\n{1 / rate!r},0\n", timeout=30)
+    if ok:
+        assert "target.bus_bitrate" not in p.stderr, p.stderr
+        assert p.returncode == (1 if prog == "rigtarget" else 0), p.stderr
+    else:
+        assert p.returncode == 2, p.stderr
+        assert p.stdout == ""
+        assert p.stderr.strip() == (
+            f"{prog}: {plant}:3: target.bus_bitrate: the worst-case bus load at {rate} Hz, "
+            f"{135 * rate + 19950} bit/s, is above 60 % of {bitrate} bit/s "
+            "(can_dbc/PROTOCOL.md, Bus load)"), p.stderr
+
+
 def header_comment(prog: str) -> str:
     text = SOURCES[prog].read_text()
     assert text.startswith("/*")

@@ -81,12 +81,13 @@ def test_dump_coefficients_is_the_board_header(tmp_path):
     core = ROOT / "firmware" / "core"
     srcs = [str(core / f"rig_{m}.c") for m in
             ("fixed", "pid", "valve", "hydraulic", "actuator", "sensor", "limits",
-             "loop")]
+             "loop", "busload")]
     srcs += [str(p) for p in sorted((ROOT / "firmware" / "ports" / "common").glob("*.c"))
              if p.name != "rig_params.c"]
     exe = tmp_path / "check"
     cc = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", f"-I{tmp_path}", f"-I{core}",
-                         f"-I{ROOT / 'firmware' / 'ports' / 'common'}", str(src),
+                         f"-I{ROOT / 'firmware' / 'ports' / 'common'}",
+                         f"-I{ROOT / 'firmware' / 'generated'}", str(src),
                          str(ROOT / "firmware" / "ports" / "common" / "rig_params.c"), *srcs,
                          "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert cc.returncode == 0, cc.stderr

@@ -751,6 +751,53 @@ static void test_parameter_ranges_at_the_edges(void **state)
 /* STREAM_FORCE: refused without a load cell; with one, every response frame
  * is followed by a RIG_FORCE frame of the same SEQ carrying the load cell's
  * reading of the same two ticks in the DBC's 4 N steps. */
+/* On a bus of known bit rate (target.bus_bitrate) a rate or stream whose
+ * worst-case load is above 60 % of it is refused and changes nothing
+ * (rig_busload.h): at 500 kbit/s, 1 axis carries 2074 Hz with no extra
+ * stream (2000 Hz: 289,950 bit/s, 58.0 %; 2100 Hz: 60.7 %), and the valve
+ * stream adds 67,500 bit/s at 1 kHz. */
+static void test_rate_and_streams_within_the_bus(void **state)
+{
+    fx_t *f = *state;
+    struct rig_can_rig_param_ack_t a;
+    reinit_with_plant(f, "target.bus_bitrate = 500000\nvalve.rated_flow_l_min = 63\n"
+                         "actuator.bore_mm = 40\nactuator.rod_mm = 32\n"
+                         "load_cell.capacity_kn = 25\n");
+    assert_int_equal(f->t.coeffs.bus_bitrate, 500000u);
+    const uint32_t rejects = f->t.cnt.param_rejects;
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 2100);
+    assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
+    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 2000);
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    assert_int_equal(f->t.coeffs.bus_bitrate, 500000u); /* the port's conversion keeps it */
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1); /* 85.0 % */
+    assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
+    assert_false(f->t.stream_valve);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 1000);
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1); /* 44.5 % */
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_FORCE, 1); /* 58.0 % */
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 1100); /* with both: 63.4 % */
+    assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
+    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 0); /* off is always taken */
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    assert_int_equal(f->t.cnt.param_rejects, rejects + 3u);
+    /* without a bit rate nothing is checked, as before */
+    reinit_with_plant(f, "rate_hz = 5000\n");
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1);
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    /* and a target given coefficients the bus cannot carry does not start */
+    rig_coeffs_t c = f->coeffs;
+    c.bus_bitrate = 500000u;
+    rig_target_config_t cfg = { 1u, false };
+    rig_port_t port = { &fake_vtable, &f->port };
+    assert_int_equal(rig_target_init(&f->t, &cfg, &c, &port, f->now), RIG_TARGET_E_ARG);
+}
+
 static void test_force_stream(void **state)
 {
     fx_t *f = *state;
@@ -922,6 +969,7 @@ int main(void)
         cmocka_unit_test_setup(test_arm_resyncs_counters, setup),
         cmocka_unit_test_setup(test_parameters, setup),
         cmocka_unit_test_setup(test_parameter_ranges_at_the_edges, setup),
+        cmocka_unit_test_setup(test_rate_and_streams_within_the_bus, setup),
         cmocka_unit_test_setup(test_force_stream, setup),
         cmocka_unit_test_setup(test_parameter_writes_only_idle_or_armed, setup),
         cmocka_unit_test_setup(test_limit_writes_never_above_the_plant_file, setup),

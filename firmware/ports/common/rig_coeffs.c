@@ -295,6 +295,20 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
     c->rate_hz = (uint32_t)rate;
     c->substeps = substeps;
     c->heartbeat_timeout_ms = (uint32_t)v[RIG_P_HEARTBEAT_MS];
+    c->bus_bitrate = (uint32_t)v[RIG_P_BUS_BITRATE];
+    {
+        const rig_busload_cfg_t bl = { c->rate_hz, 1u, 0u, 0u };
+        if (!rig_busload_fits(&bl, c->bus_bitrate)) {
+            const uint64_t bits = rig_busload_bits_per_s(&bl);
+            return rig_params_fail(err, errlen,
+                                   "%s:%u: %s: the worst-case bus load at %lu Hz, %llu bit/s, is "
+                                   "above %d %% of %lu bit/s (can_dbc/PROTOCOL.md, Bus load)",
+                                   p->source ? p->source : "plant", p->line[RIG_P_BUS_BITRATE],
+                                   rig_param_table[RIG_P_BUS_BITRATE].key,
+                                   (unsigned long)c->rate_hz, (unsigned long long)bits,
+                                   RIG_BUSLOAD_MAX_PERCENT, (unsigned long)c->bus_bitrate);
+        }
+    }
     c->v_max_um_s = (int64_t)llround(vmax * 1000.0);
 
     /* controller: through the integer helper, the same one used at run time */

@@ -113,6 +113,6 @@ void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name)
     fprintf(f, "    .load_cell_on = %uu,\n", (unsigned)c->load_cell_on);
     print_limits(f, "plant_limits", &c->plant_limits);
     print_limits(f, "limits", &c->limits);
-    fprintf(f, "    .heartbeat_timeout_ms = %luu,\n};\n\n#endif\n",
-            (unsigned long)c->heartbeat_timeout_ms);
+    fprintf(f, "    .heartbeat_timeout_ms = %luu,\n    .bus_bitrate = %luu,\n};\n\n#endif\n",
+            (unsigned long)c->heartbeat_timeout_ms, (unsigned long)c->bus_bitrate);
 }

@@ -14,7 +14,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
-#include "rig_ranges.h" /* ranges shared with the parameter protocol */
+#include "rig_busload.h" /* the bus-load rule of target.bus_bitrate */
+#include "rig_ranges.h"  /* ranges shared with the parameter protocol */
 
 /* flags of a table entry */
 #define RIG_PF_INT      1u /* value must be an integer */
@@ -84,7 +85,8 @@
     X(LIM_STROKE, "limits.stroke_mm", "mm", 0, RIG_LIMIT_STROKE_MM_MIN, RIG_HARD_STROKE_MM, RIG_PF_ZERO_OFF, "software stroke limit (total); 0 = actuator.stroke_mm") \
     X(LIM_VEL, "limits.velocity_mm_s", "mm/s", 0, RIG_LIMIT_VELOCITY_MM_S_MIN, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF, "software limit on drive steps; 0 = 2 x actuator.max_velocity_mm_s (within the hard limit)") \
     X(LIM_ACC, "limits.acceleration_mm_s2", "mm/s^2", 10000000, RIG_LIMIT_ACCEL_MM_S2_MIN, RIG_HARD_ACCEL_MM_S2, 0u, "software acceleration limit") \
-    X(HEARTBEAT_MS, "target.heartbeat_timeout_ms", "ms", 100, RIG_HEARTBEAT_TIMEOUT_MS_MIN, RIG_HEARTBEAT_TIMEOUT_MS_MAX, RIG_PF_INT, "host silence that triggers the safe ramp")
+    X(HEARTBEAT_MS, "target.heartbeat_timeout_ms", "ms", 100, RIG_HEARTBEAT_TIMEOUT_MS_MIN, RIG_HEARTBEAT_TIMEOUT_MS_MAX, RIG_PF_INT, "host silence that triggers the safe ramp") \
+    X(BUS_BITRATE, "target.bus_bitrate", "bit/s", 0, RIG_BUSLOAD_BITRATE_MIN, RIG_BUSLOAD_BITRATE_MAX, RIG_PF_INT | RIG_PF_ZERO_OFF, "CAN bit rate of the target's bus: a rate or stream whose worst-case bus load is above " RIG_PP_XSTR(RIG_BUSLOAD_MAX_PERCENT) " % of it is refused; 0 = not checked")
 /* clang-format on */
 
 #define RIG_PARAM_ENUM(id, key, unit, def, min, max, flags, help) RIG_P_##id,

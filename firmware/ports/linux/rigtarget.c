@@ -238,7 +238,7 @@ int main(int argc, char **argv)
     rig_target_config_t cfg;
     rig_port_t rport;
     struct sigaction sa;
-    uint32_t busload; /* worst case at the nominal bit rate, 0.1 % */
+    uint32_t busload; /* worst case, 0.1 % of target.bus_bitrate (or 1 Mbit/s) */
     enum {
         OPT_CHANNEL = RIG_CLI_LONG_ONLY,
         OPT_NODE,
@@ -365,7 +365,9 @@ int main(int argc, char **argv)
     }
     {
         const rig_busload_cfg_t bl = { coeffs.rate_hz, 1u, 0u, 0u };
-        busload = rig_busload_permille(rig_busload_bits_per_s(&bl), RIG_BUSLOAD_NOMINAL_BITRATE);
+        busload = rig_busload_permille(rig_busload_bits_per_s(&bl),
+                                       coeffs.bus_bitrate ? coeffs.bus_bitrate
+                                                          : RIG_BUSLOAD_NOMINAL_BITRATE);
     }
     printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s idle=%s "
            "buffer=%u ids=0x%03lx..0x%03lx busload=%lu.%lu%%\n",
