@@ -73,7 +73,8 @@ function(rig_board_image target suffix plant)
   add_custom_command(
     OUTPUT ${gen}/rig_board_coeffs.h ${gen}/rig_board_rates.h
     COMMAND ${CMAKE_COMMAND} -DRIGSIM=$<TARGET_FILE:rigsim> -DPLANT=${plant}
-            -DRATES=${RIG_BOARD_RATES} -DOUT_DIR=${gen} -P ${board_src}/gen_coeffs.cmake
+            -DRATES=${RIG_BOARD_RATES} -DBITRATE=${RIG_BOARD_BITRATE} -DOUT_DIR=${gen}
+            -P ${board_src}/gen_coeffs.cmake
     DEPENDS rigsim ${plant} ${board_src}/gen_coeffs.cmake
     COMMENT "board${suffix}: coefficients from rigsim --dump-coefficients (${plant})"
     VERBATIM)

@@ -30,9 +30,9 @@
 #define RIG_BUSLOAD_NOMINAL_BITRATE 1000000u
 
 /* The bit rates a plant file's target.bus_bitrate may give, bit/s (classic
- * CAN: 10 kbit/s .. 1 Mbit/s), and the largest worst-case load a target
+ * CAN from 125 kbit/s, where one axis carries 250 Hz, to 1 Mbit/s), and the largest worst-case load a target
  * accepts on a bus of known bit rate, percent. */
-#define RIG_BUSLOAD_BITRATE_MIN 10000u
+#define RIG_BUSLOAD_BITRATE_MIN 125000u
 #define RIG_BUSLOAD_BITRATE_MAX 1000000u
 #define RIG_BUSLOAD_MAX_PERCENT 60
 

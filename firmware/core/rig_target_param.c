@@ -3,8 +3,9 @@
  * rig_proto_params.h gives every parameter's id, access and range; this file
  * adds how each is read and written. A write is never clamped: outside its
  * range, or refused by the core (a software limit above the plant file's, a
- * gain that does not fit its Q format at this rate), it answers OUT_OF_RANGE
- * and changes nothing.
+ * gain that does not fit its Q format at this rate, a rate or stream the bus
+ * of a known target.bus_bitrate cannot carry, rig_busload.h), it answers
+ * OUT_OF_RANGE and changes nothing.
  *
  * Wire units: gains nano units (1e-9), stroke and velocity milli units (um,
  * um/s), acceleration mm/s^2, rate Hz, timeout ms.

@@ -80,7 +80,8 @@ def test_rigsim_bad_values(args, needle):
 @pytest.mark.parametrize("prog", ["rigtarget", "rigsim"])
 @pytest.mark.parametrize("rate, bitrate, ok", [(5000, 500000, False), (2075, 500000, False),
                                                (2074, 500000, True), (5000, 1000000, False),
-                                               (4296, 1000000, True)])
+                                               (4297, 1000000, False), (4296, 1000000, True),
+                                               (250, 125000, True)])
 def test_a_bus_that_cannot_carry_the_rate_is_refused(prog, rate, bitrate, ok, tmp_path):
     """With target.bus_bitrate set, a rate whose worst-case bus load is above 60 %
     of it is refused at start-up (one line naming the key's line, exit 2);

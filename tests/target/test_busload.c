@@ -65,6 +65,10 @@ static void test_cycles_are_the_dbc_s(void **state)
     assert_int_equal(RIG_CAN_RIG_STATUS_CYCLE_TIME_MS, 50u);
     assert_int_equal(RIG_CAN_RIG_COUNTERS_CYCLE_TIME_MS, 50u);
     assert_int_equal(RIG_CAN_RIG_HEARTBEAT_CYCLE_TIME_MS, 20u);
+    /* frames per second are 1000 / cycle: whole only for cycles dividing 1000 */
+    assert_int_equal(1000u % RIG_CAN_RIG_STATUS_CYCLE_TIME_MS, 0u);
+    assert_int_equal(1000u % RIG_CAN_RIG_COUNTERS_CYCLE_TIME_MS, 0u);
+    assert_int_equal(1000u % RIG_CAN_RIG_HEARTBEAT_CYCLE_TIME_MS, 0u);
 }
 
 int main(void)

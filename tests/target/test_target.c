@@ -748,9 +748,6 @@ static void test_parameter_ranges_at_the_edges(void **state)
     assert_int_equal(writable, 11u);
 }
 
-/* STREAM_FORCE: refused without a load cell; with one, every response frame
- * is followed by a RIG_FORCE frame of the same SEQ carrying the load cell's
- * reading of the same two ticks in the DBC's 4 N steps. */
 /* On a bus of known bit rate (target.bus_bitrate) a rate or stream whose
  * worst-case load is above 60 % of it is refused and changes nothing
  * (rig_busload.h): at 500 kbit/s, 1 axis carries 2074 Hz with no extra
@@ -798,6 +795,9 @@ static void test_rate_and_streams_within_the_bus(void **state)
     assert_int_equal(rig_target_init(&f->t, &cfg, &c, &port, f->now), RIG_TARGET_E_ARG);
 }
 
+/* STREAM_FORCE: refused without a load cell; with one, every response frame
+ * is followed by a RIG_FORCE frame of the same SEQ carrying the load cell's
+ * reading of the same two ticks in the DBC's 4 N steps. */
 static void test_force_stream(void **state)
 {
     fx_t *f = *state;
