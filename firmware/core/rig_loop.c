@@ -26,29 +26,57 @@ void rig_loop_init(rig_loop_t *loop, const rig_coeffs_t *coeffs)
     loop->ticks = 0u;
 }
 
-void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop_out_t *out)
+uint32_t rig_loop_substeps(const rig_loop_t *loop)
 {
-    RIG_ASSERT(loop != 0 && out != 0 && loop->c != 0);
+    RIG_ASSERT(loop != 0 && loop->c != 0);
+    const uint32_t n = loop->c->substeps;
+    return (n == 0u || n > RIG_MAX_SUBSTEPS) ? 1u : n;
+}
+
+/* The parts, inline in rig_loop_step (its cost per tick stays as it was) and
+ * behind the exported calls. */
+static RIG_ALWAYS_INLINE void begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st)
+{
     const rig_coeffs_t *c = loop->c;
-    const int32_t u = rig_pid_step(&loop->pid, &c->pid, ref_mm_q16, loop->meas_mm_q16);
-    const uint32_t n = (c->substeps == 0u || c->substeps > RIG_MAX_SUBSTEPS) ? 1u : c->substeps;
-    int64_t bu_valve[2], bu_act[4]; /* input products, once per tick (u is held) */
-    rig_valve_input(&c->valve, u, bu_valve);
-    if (c->act.hyd.on) {
-        for (uint32_t k = 0; k < n; ++k) {
-            /* valve first: the flows take the spool halfway through the substep */
-            const int32_t xs0 = loop->valve.x_q29;
-            rig_valve_step_bu(&loop->valve, &c->valve, bu_valve);
-            rig_actuator_hyd_step(&loop->act, &c->act, xs0, loop->valve.x_q29);
-        }
-    } else {
-        rig_actuator_input(&c->act, u, bu_act);
-        for (uint32_t k = 0; k < n; ++k) {
-            /* actuator first: its rows take the valve state at the substep start */
-            rig_actuator_step_bu(&loop->act, &c->act, &loop->valve, bu_act);
-            rig_valve_step_bu(&loop->valve, &c->valve, bu_valve);
-        }
+    st->u_q30 = rig_pid_step(&loop->pid, &c->pid, ref_mm_q16, loop->meas_mm_q16);
+    rig_valve_input(&c->valve, st->u_q30, st->bu_valve);
+    if (!c->act.hyd.on) {
+        rig_actuator_input(&c->act, st->u_q30, st->bu_act);
     }
+}
+
+/* One substep of the hydraulic actuator: valve first, so that the flows take
+ * the spool halfway through the substep. */
+static RIG_ALWAYS_INLINE void substep_hyd(rig_loop_t *loop, const rig_loop_tick_t *st)
+{
+    const int32_t xs0 = loop->valve.x_q29;
+    rig_valve_step_bu(&loop->valve, &loop->c->valve, st->bu_valve);
+    rig_actuator_hyd_step(&loop->act, &loop->c->act, xs0, loop->valve.x_q29);
+}
+
+/* One substep of the linear actuator: actuator first, so that its rows take
+ * the valve state at the substep's start. */
+static RIG_ALWAYS_INLINE void substep_linear(rig_loop_t *loop, const rig_loop_tick_t *st)
+{
+    rig_actuator_step_bu(&loop->act, &loop->c->act, &loop->valve, st->bu_act);
+    rig_valve_step_bu(&loop->valve, &loop->c->valve, st->bu_valve);
+}
+
+void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st)
+{
+    RIG_ASSERT(loop != 0 && st != 0 && loop->c != 0);
+    if (loop->c->act.hyd.on) {
+        substep_hyd(loop, st);
+    } else {
+        substep_linear(loop, st);
+    }
+}
+
+static RIG_ALWAYS_INLINE void finish(rig_loop_t *loop, uint32_t tick, const rig_loop_tick_t *st,
+                                     rig_loop_out_t *out)
+{
+    const rig_coeffs_t *c = loop->c;
+    const int32_t u = st->u_q30;
     const int32_t x = rig_actuator_pos_q16(&loop->act, &c->act);
     loop->meas_mm_q16 = rig_sensor_read(&c->sensor, tick, x);
     out->force_n_q8 = c->load_cell_on
@@ -60,6 +88,38 @@ void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop
     out->true_pos_mm_q16 = x;
     out->vel_mm_s_q16 = rig_actuator_vel_q16(&loop->act, &c->act);
     out->valve_cmd_q30 = u;
+}
+
+void rig_loop_begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st)
+{
+    RIG_ASSERT(loop != 0 && st != 0 && loop->c != 0);
+    begin(loop, ref_mm_q16, st);
+}
+
+void rig_loop_finish(rig_loop_t *loop, uint32_t tick, const rig_loop_tick_t *st,
+                     rig_loop_out_t *out)
+{
+    RIG_ASSERT(loop != 0 && st != 0 && out != 0 && loop->c != 0);
+    finish(loop, tick, st, out);
+}
+
+void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop_out_t *out)
+{
+    RIG_ASSERT(loop != 0 && out != 0 && loop->c != 0);
+    rig_loop_tick_t st; /* the input products, once per tick (u is held) */
+    const uint32_t n =
+        (loop->c->substeps == 0u || loop->c->substeps > RIG_MAX_SUBSTEPS) ? 1u : loop->c->substeps;
+    begin(loop, ref_mm_q16, &st);
+    if (loop->c->act.hyd.on) { /* the actuator's kind chosen once per tick */
+        for (uint32_t k = 0; k < n; ++k) {
+            substep_hyd(loop, &st);
+        }
+    } else {
+        for (uint32_t k = 0; k < n; ++k) {
+            substep_linear(loop, &st);
+        }
+    }
+    finish(loop, tick, &st, out);
 }
 
 rig_result_t rig_coeffs_set_gains(rig_coeffs_t *coeffs, const rig_pid_gains_t *gains)

@@ -36,6 +36,25 @@ void rig_loop_init(rig_loop_t *loop, const rig_coeffs_t *coeffs);
  * bit); `ref_mm_q16` is the position reference for this tick. */
 void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop_out_t *out);
 
+/* The same tick in three parts, for a loop that steps several axes side by
+ * side and couples them between substeps: rig_loop_begin (the controller and
+ * the input products of the held valve command), rig_loop_substeps(loop)
+ * times rig_loop_substep, then rig_loop_finish (the LVDT, the load cell and
+ * the outputs). rig_loop_step is exactly that, bit for bit. */
+typedef struct rig_loop_tick {
+    int32_t u_q30;       /* the tick's valve command, Q1.30 (held over the substeps) */
+    int64_t bu_valve[2]; /* input products of the valve's rows (rig_valve_input) */
+    int64_t bu_act[4];   /* of the linear actuator's rows (rig_actuator_input; unused
+                            with the hydraulic actuator) */
+} rig_loop_tick_t;
+
+/* Substeps per tick (coeffs->substeps, 1 if out of 1..RIG_MAX_SUBSTEPS). */
+uint32_t rig_loop_substeps(const rig_loop_t *loop);
+void rig_loop_begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st);
+void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st);
+void rig_loop_finish(rig_loop_t *loop, uint32_t tick, const rig_loop_tick_t *st,
+                     rig_loop_out_t *out);
+
 /* ---- run-time changes of the coefficients (integer only) ---- */
 
 /* Changes the PID-FF gains at run time, integer only (engineering values in

@@ -111,6 +111,49 @@ static void test_loop_deterministic(void **state)
     assert_true(memcmp(a, b, sizeof a) != 0);
 }
 
+/* The tick in three parts (rig_loop_begin, rig_loop_substep per substep,
+ * rig_loop_finish) is rig_loop_step bit for bit, on the linear rig with its
+ * oil column, damper and noise and on a hydraulic rig with every feature; a
+ * substep too few or too many, or the kinds swapped, shows in the states. */
+static void split_equals_step(const rig_coeffs_t *c, uint32_t ticks)
+{
+    rig_loop_t a, b;
+    rig_loop_init(&a, c);
+    rig_loop_init(&b, c);
+    for (uint32_t i = 0; i < ticks; ++i) {
+        const int32_t ref = (int32_t)lrint(65536.0 * (2.0 * sin(0.011 * i) + 0.5 * sin(0.23 * i)));
+        rig_loop_out_t oa, ob;
+        rig_loop_step(&a, i, ref, &oa);
+        rig_loop_tick_t st;
+        rig_loop_begin(&b, ref, &st);
+        for (uint32_t k = 0; k < rig_loop_substeps(&b); ++k) {
+            rig_loop_substep(&b, &st);
+        }
+        rig_loop_finish(&b, i, &st, &ob);
+        assert_memory_equal(&oa, &ob, sizeof oa);
+        assert_int_equal(a.act.x_q16, b.act.x_q16);
+        assert_int_equal(a.act.v_q16, b.act.v_q16);
+        assert_int_equal(a.valve.x_q29, b.valve.x_q29);
+        assert_int_equal(a.act.hyd.p_q30[0], b.act.hyd.p_q30[0]);
+    }
+}
+
+static void test_loop_split_is_the_step(void **state)
+{
+    (void)state;
+    const rig_coeffs_t lin =
+        coeffs("sensor.noise_um_rms = 50\nspecimen.compression_n_s_m = 1500\n"
+               "specimen.rebound_n_s_m = 4000\noil_column.frequency_hz = 300\n");
+    assert_true(lin.substeps > 1u && !lin.act.hyd.on);
+    split_equals_step(&lin, 3000u);
+    const rig_coeffs_t hyd = coeffs("valve.rated_flow_l_min = 63\nactuator.bore_mm = 40\n"
+                                    "actuator.rod_mm = 32\nfriction.coulomb_n = 50\n"
+                                    "specimen.spring_n_mm = 20\nload_cell.capacity_kn = 25\n"
+                                    "load_cell.noise_n_rms = 2\n");
+    assert_true(hyd.substeps > 1u && hyd.act.hyd.on);
+    split_equals_step(&hyd, 3000u);
+}
+
 /* --------------------------------------- stability over the ranges --- */
 
 /* Every corner of the accepted ranges of the keys that shape the linear
@@ -303,6 +346,7 @@ int main(void)
         cmocka_unit_test(test_loop_step_response),
         cmocka_unit_test(test_loop_tracks_slow_sine),
         cmocka_unit_test(test_loop_deterministic),
+        cmocka_unit_test(test_loop_split_is_the_step),
         cmocka_unit_test(test_zoh_stable_over_ranges),
         cmocka_unit_test(test_limits_layers),
         cmocka_unit_test(test_parser),
