@@ -26,13 +26,6 @@ void rig_loop_init(rig_loop_t *loop, const rig_coeffs_t *coeffs)
     loop->ticks = 0u;
 }
 
-uint32_t rig_loop_substeps(const rig_loop_t *loop)
-{
-    RIG_ASSERT(loop != 0 && loop->c != 0);
-    const uint32_t n = loop->c->substeps;
-    return (n == 0u || n > RIG_MAX_SUBSTEPS) ? 1u : n;
-}
-
 /* The parts, inline in rig_loop_step (its cost per tick stays as it was) and
  * behind the exported calls. */
 static RIG_ALWAYS_INLINE void begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st)
@@ -107,8 +100,7 @@ void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop
 {
     RIG_ASSERT(loop != 0 && out != 0 && loop->c != 0);
     rig_loop_tick_t st; /* the input products, once per tick (u is held) */
-    const uint32_t n =
-        (loop->c->substeps == 0u || loop->c->substeps > RIG_MAX_SUBSTEPS) ? 1u : loop->c->substeps;
+    const uint32_t n = rig_loop_substeps(loop);
     begin(loop, ref_mm_q16, &st);
     if (loop->c->act.hyd.on) { /* the actuator's kind chosen once per tick */
         for (uint32_t k = 0; k < n; ++k) {

@@ -48,8 +48,13 @@ typedef struct rig_loop_tick {
                             with the hydraulic actuator) */
 } rig_loop_tick_t;
 
-/* Substeps per tick (coeffs->substeps, 1 if out of 1..RIG_MAX_SUBSTEPS). */
-uint32_t rig_loop_substeps(const rig_loop_t *loop);
+/* Substeps per tick (coeffs->substeps, 1 if out of 1..RIG_MAX_SUBSTEPS;
+ * inline: rig_loop_step takes it every tick). */
+static inline uint32_t rig_loop_substeps(const rig_loop_t *loop)
+{
+    const uint32_t n = loop->c->substeps;
+    return (n == 0u || n > RIG_MAX_SUBSTEPS) ? 1u : n;
+}
 void rig_loop_begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st);
 void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st);
 void rig_loop_finish(rig_loop_t *loop, uint32_t tick, const rig_loop_tick_t *st,

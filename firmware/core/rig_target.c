@@ -522,6 +522,13 @@ void rig_target_shutdown(rig_target_t *t, uint32_t now_us)
     rig_target_safe_stop(t, RIG_FAULT_SHUTDOWN, false);
 }
 
+int rig_target_bus_fits(const rig_coeffs_t *c, uint32_t rate_hz, bool valve, bool force)
+{
+    const rig_busload_cfg_t bl = { rate_hz, 1u, (uint8_t)(valve ? 1u : 0u),
+                                   (uint8_t)(force ? 1u : 0u) };
+    return rig_busload_fits(&bl, c->bus_bitrate);
+}
+
 rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *cfg,
                                     const rig_coeffs_t *coeffs, const rig_port_t *port,
                                     uint32_t now_us)
@@ -532,13 +539,10 @@ rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *
         (cfg->node > RIG_PROTO_NODE_MAX) || (coeffs->rate_hz == 0u)) {
         return RIG_TARGET_E_ARG;
     }
-    {
-        /* a bus of known bit rate that cannot carry the play (rig_busload.h);
-         * the start-up conversion refuses it first, with the plant file's line */
-        const rig_busload_cfg_t bl = { coeffs->rate_hz, 1u, 0u, 0u };
-        if (!rig_busload_fits(&bl, coeffs->bus_bitrate)) {
-            return RIG_TARGET_E_ARG;
-        }
+    /* a bus of known bit rate that cannot carry the play; the start-up
+     * conversion refuses it first, with the plant file's line */
+    if (!rig_target_bus_fits(coeffs, coeffs->rate_hz, false, false)) {
+        return RIG_TARGET_E_ARG;
     }
     t->cfg = *cfg;
     t->port = *port;

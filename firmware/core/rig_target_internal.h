@@ -18,6 +18,9 @@ void rig_target_tx(rig_target_t *t, rig_msg_t msg, const uint8_t *buf, int len);
 void rig_target_step_loop(rig_target_t *t, int32_t ref_q16);
 /* Sends the last, half-filled response frame, if any. */
 void rig_target_flush(rig_target_t *t);
+/* 1 when one axis at `rate_hz` with these streams fits the bus of c->bus_bitrate
+ * (rig_busload.h; 0, not known: always). */
+int rig_target_bus_fits(const rig_coeffs_t *c, uint32_t rate_hz, bool valve, bool force);
 
 /* ---- rig_ramp.c: the safe ramp (PROTOCOL.md) */
 /* Starts the ramp from the last reference with its last velocity, clamped to

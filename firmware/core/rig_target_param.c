@@ -12,7 +12,6 @@
  */
 #include <stddef.h>
 
-#include "rig_busload.h"
 #include "rig_fixed.h"
 #include "rig_target_internal.h"
 
@@ -41,15 +40,6 @@ static int32_t rig_param_q16_to_um(int32_t q16)
     return rig_sat_s32(rig_rshift_round((int64_t)q16 * 1000, 16u));
 }
 
-/* 1 when the traffic at `rate_hz` with these streams fits the bus
- * (coeffs.bus_bitrate 0: not checked). */
-static int rig_target_bus_fits(const rig_target_t *t, uint32_t rate_hz, bool valve, bool force)
-{
-    const rig_busload_cfg_t bl = { rate_hz, 1u, (uint8_t)(valve ? 1u : 0u),
-                                   (uint8_t)(force ? 1u : 0u) };
-    return rig_busload_fits(&bl, t->coeffs.bus_bitrate);
-}
-
 static uint8_t rig_param_result(rig_result_t r)
 {
     return (r == RIG_OK) ? (uint8_t)RIG_PARAM_OK : (uint8_t)RIG_PARAM_OUT_OF_RANGE;
@@ -70,7 +60,7 @@ static uint8_t rig_param_set_rate_hz(rig_target_t *t, int32_t v)
     if (t->port.vt->set_rate == NULL) {
         return RIG_PARAM_UNSUPPORTED;
     }
-    if (!rig_target_bus_fits(t, (uint32_t)v, t->stream_valve, t->stream_force)) {
+    if (!rig_target_bus_fits(&t->coeffs, (uint32_t)v, t->stream_valve, t->stream_force)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
     c = t->coeffs;
@@ -168,7 +158,7 @@ static int32_t rig_param_get_stream_valve(const rig_target_t *t)
 /* A stream the bus cannot carry at this rate is refused (rig_busload.h). */
 static uint8_t rig_param_set_stream_valve(rig_target_t *t, int32_t v)
 {
-    if (!rig_target_bus_fits(t, t->coeffs.rate_hz, v == 1, t->stream_force)) {
+    if (!rig_target_bus_fits(&t->coeffs, t->coeffs.rate_hz, v == 1, t->stream_force)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
     t->stream_valve = (v == 1);
@@ -186,7 +176,7 @@ static uint8_t rig_param_set_stream_force(rig_target_t *t, int32_t v)
     if ((v == 1) && !t->coeffs.load_cell_on) {
         return RIG_PARAM_UNSUPPORTED;
     }
-    if (!rig_target_bus_fits(t, t->coeffs.rate_hz, t->stream_valve, v == 1)) {
+    if (!rig_target_bus_fits(&t->coeffs, t->coeffs.rate_hz, t->stream_valve, v == 1)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
     t->stream_force = (v == 1);
