@@ -38,6 +38,11 @@
 #define RIG_HARD_VALVE_CMD_Q30 (1L << 30)
 #endif
 
+/* Most coupled axes one target runs (issue #18; the board sets 1). */
+#ifndef RIG_MAX_AXES
+#define RIG_MAX_AXES 4
+#endif
+
 /* Assertion on programming errors (never on data). Defaults to assert();
  * a board may map it to a breakpoint or to nothing. */
 #ifndef RIG_ASSERT

@@ -1,10 +1,104 @@
-/* rig_ramp.c - the safe ramp of the target (see rig_target_internal.h and
- * can_dbc/PROTOCOL.md): from the last reference and velocity, decelerate at
- * LIMIT_ACCELERATION to a hold inside the software stroke. Position and step
- * are mm Q32.32 (int64), so that an acceleration below one Q16.16 LSB per
- * tick^2 still decelerates. */
+/* rig_ramp.c - the safe ramp: the deceleration of 1..N axes to a hold in the
+ * same tick (rig_ramp.h), and the target's ramp built on it (see
+ * rig_target_internal.h and can_dbc/PROTOCOL.md): from the last reference and
+ * velocity, decelerate at LIMIT_ACCELERATION to a hold inside the software
+ * stroke. Position and step are mm Q32.32 (int64), so that an acceleration
+ * below one Q16.16 LSB per tick^2 still decelerates. */
+#include "rig_ramp.h"
+
 #include "rig_fixed.h"
 #include "rig_target_internal.h"
+
+static int64_t abs64(int64_t v)
+{
+    return (v < 0) ? -v : v;
+}
+
+void rig_ramps_start(rig_ramps_t *r, unsigned n, const int64_t pos_q32[], const int64_t s0_q32[],
+                     const int64_t amax_q32[])
+{
+    unsigned a;
+    unsigned lead = 0u;
+    int64_t t_max = 0;
+    RIG_ASSERT(r != 0 && n >= 1u && n <= (unsigned)RIG_MAX_AXES);
+    r->n = n;
+    r->done = 0;
+    for (a = 0u; a < n; ++a) {
+        RIG_ASSERT(amax_q32[a] >= 1);
+        /* T_a = ceil(|s0| / a): |s0| < 2^38, so the sum cannot overflow */
+        const int64_t t_a = (abs64(s0_q32[a]) + amax_q32[a] - 1) / amax_q32[a];
+        if (t_a > t_max) {
+            t_max = t_a;
+            lead = a;
+        }
+    }
+    r->ticks = t_max;
+    for (a = 0u; a < n; ++a) {
+        rig_ramp_axis_t *x = &r->ax[a];
+        x->pos_q32 = pos_q32[a];
+        x->step_q32 = s0_q32[a];
+        x->err_q32 = 0;
+        x->lead = (a == lead);
+        if (x->lead || t_max == 0) {
+            x->dec_q32 = amax_q32[a];
+            x->rem_q32 = 0;
+        } else {
+            x->dec_q32 = abs64(s0_q32[a]) / t_max;
+            x->rem_q32 = abs64(s0_q32[a]) - x->dec_q32 * t_max;
+        }
+    }
+}
+
+/* The lead axis: the single-axis recurrence, s -= a towards 0 (partial last). */
+static int64_t lead_step(const rig_ramp_axis_t *x)
+{
+    const int64_t s = x->step_q32, d = x->dec_q32;
+    return (s > d) ? (s - d) : ((s < -d) ? (s + d) : 0);
+}
+
+/* Another axis: |s| -= q, plus one LSB on rem of the T ticks. */
+static int64_t uniform_step(rig_ramp_axis_t *x, int64_t ticks)
+{
+    int64_t d = x->dec_q32;
+    int64_t m = abs64(x->step_q32);
+    x->err_q32 += x->rem_q32;
+    if (x->err_q32 >= ticks) {
+        x->err_q32 -= ticks;
+        ++d;
+    }
+    m = (m > d) ? (m - d) : 0;
+    return (x->step_q32 < 0) ? -m : m;
+}
+
+bool rig_ramps_tick(rig_ramps_t *r, const int64_t half_q32[])
+{
+    unsigned a;
+    bool clamped = false;
+    bool still = true;
+    for (a = 0u; a < r->n; ++a) {
+        rig_ramp_axis_t *x = &r->ax[a];
+        const int64_t s = x->lead ? lead_step(x) : uniform_step(x, r->ticks);
+        x->pos_q32 += s;
+        x->step_q32 = s;
+        if ((x->pos_q32 > half_q32[a]) || (x->pos_q32 < -half_q32[a])) {
+            x->pos_q32 = rig_clamp_s64(x->pos_q32, -half_q32[a], half_q32[a]);
+            clamped = true;
+        }
+    }
+    if (r->done < r->ticks) {
+        ++r->done;
+    }
+    for (a = 0u; a < r->n; ++a) {
+        if (clamped) {
+            r->ax[a].step_q32 = 0; /* a stop together at the stroke */
+        }
+        still = still && (r->ax[a].step_q32 == 0);
+    }
+    if (clamped) {
+        r->ticks = r->done;
+    }
+    return still;
+}
 
 /* velocity (mm/s Q16) / rate -> mm per tick Q32, rounded down, >= 1 LSB */
 static int64_t rig_ramp_vmax_step_q32(const rig_target_t *t)
@@ -23,29 +117,24 @@ static int64_t rig_ramp_amax_dstep_q32(const rig_target_t *t)
 
 void rig_ramp_start(rig_target_t *t)
 {
-    int64_t vmax = rig_ramp_vmax_step_q32(t);
+    const int64_t vmax = rig_ramp_vmax_step_q32(t);
+    const int64_t pos = (int64_t)t->ref_q16 * 65536;
+    const int64_t s0 = rig_clamp_s64(((int64_t)t->ref_q16 - t->prev_ref_q16) * 65536, -vmax, vmax);
+    const int64_t amax = rig_ramp_amax_dstep_q32(t);
     t->ramping = true;
     t->settle_ticks = 0u;
-    t->ramp_pos_q32 = (int64_t)t->ref_q16 * 65536;
-    t->ramp_step_q32 = rig_clamp_s64(((int64_t)t->ref_q16 - t->prev_ref_q16) * 65536, -vmax, vmax);
+    /* LIMIT_ACCELERATION cannot change while ramping (parameter writes are
+     * BUSY then), so the deceleration taken here holds for the whole ramp */
+    rig_ramps_start(&t->ramp, 1u, &pos, &s0, &amax);
 }
 
 void rig_ramp_tick(rig_target_t *t)
 {
-    int64_t a = rig_ramp_amax_dstep_q32(t);
-    int64_t half = (int64_t)t->coeffs.limits.half_stroke_mm_q16 * 65536;
-    int64_t s = t->ramp_step_q32;
-    uint32_t settle = (t->coeffs.rate_hz * RIG_TARGET_SETTLE_MS) / 1000u;
-
-    s = (s > a) ? (s - a) : ((s < -a) ? (s + a) : 0);
-    t->ramp_pos_q32 += s;
-    if ((t->ramp_pos_q32 > half) || (t->ramp_pos_q32 < -half)) {
-        t->ramp_pos_q32 = rig_clamp_s64(t->ramp_pos_q32, -half, half);
-        s = 0;
-    }
-    t->ramp_step_q32 = s;
-    rig_target_step_loop(t, rig_sat_s32(rig_rshift_round(t->ramp_pos_q32, 16u)));
-    if (s == 0) {
+    const int64_t half = (int64_t)t->coeffs.limits.half_stroke_mm_q16 * 65536;
+    const uint32_t settle = (t->coeffs.rate_hz * RIG_TARGET_SETTLE_MS) / 1000u;
+    const bool still = rig_ramps_tick(&t->ramp, &half);
+    rig_target_step_loop(t, rig_sat_s32(rig_rshift_round(t->ramp.ax[0].pos_q32, 16u)));
+    if (still) {
         ++t->settle_ticks;
         if (t->settle_ticks >= settle) {
             t->ramping = false;

@@ -560,8 +560,10 @@ rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *
     t->tick = 0u;
     t->ref_q16 = 0;
     t->prev_ref_q16 = 0;
-    t->ramp_pos_q32 = 0;
-    t->ramp_step_q32 = 0;
+    {
+        const int64_t zero = 0, one = 1;
+        rig_ramps_start(&t->ramp, 1u, &zero, &zero, &one);
+    }
     t->settle_ticks = 0u;
     t->pend = false;
     t->resp_seq = 0u;

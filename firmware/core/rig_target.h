@@ -21,6 +21,7 @@
 #include "rig_loop.h"
 #include "rig_port.h"
 #include "rig_proto.h"
+#include "rig_ramp.h"
 
 /* Drive ring buffer, samples (a power of two, >= 1024). */
 #ifndef RIG_TARGET_BUFFER_SAMPLES
@@ -118,8 +119,7 @@ typedef struct rig_target {
     /* reference history and ramp (mm Q32.32) */
     int32_t ref_q16;
     int32_t prev_ref_q16;
-    int64_t ramp_pos_q32;
-    int64_t ramp_step_q32;
+    rig_ramps_t ramp; /* one axis here (rig_ramp.h) */
     uint32_t settle_ticks;
 
     /* response pairing */

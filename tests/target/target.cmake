@@ -18,6 +18,8 @@ endfunction()
 rig_target_cmocka(test_crc8)
 # Worst-case bus load (rig_busload.h) against its stated figures.
 rig_target_cmocka(test_busload)
+# The safe ramp of 1..N axes (rig_ramp.h): one axis as before, N stop together.
+rig_target_cmocka(test_ramp)
 rig_target_cmocka(test_target)
 target_link_libraries(test_target PRIVATE rig_params)
 # Golden hashes of every frame the single-axis target sends in scripted
