@@ -11,4 +11,8 @@
 void board_panic(void) __attribute__((noreturn));
 #define RIG_ASSERT(x) ((x) ? (void)0 : board_panic())
 
+/* The board runs one axis: four 2048-sample drive buffers do not fit its RAM
+ * (README, "The controller board"). */
+#define RIG_MAX_AXES 1
+
 #endif /* BOARD_CFG_H */
