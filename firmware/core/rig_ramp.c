@@ -77,7 +77,9 @@ bool rig_ramps_tick(rig_ramps_t *r, const int64_t half_q32[])
     bool still = true;
     for (a = 0u; a < r->n; ++a) {
         rig_ramp_axis_t *x = &r->ax[a];
-        const int64_t s = x->lead ? lead_step(x) : uniform_step(x, r->ticks);
+        /* one axis (the board): always the lead, the uniform path folds away */
+        const int64_t s =
+            ((RIG_MAX_AXES == 1) || x->lead) ? lead_step(x) : uniform_step(x, r->ticks);
         x->pos_q32 += s;
         x->step_q32 = s;
         if ((x->pos_q32 > half_q32[a]) || (x->pos_q32 < -half_q32[a])) {
