@@ -20,6 +20,8 @@ rig_target_cmocka(test_crc8)
 rig_target_cmocka(test_busload)
 # The safe ramp of 1..N axes (rig_ramp.h): one axis as before, N stop together.
 rig_target_cmocka(test_ramp)
+# The warp limit between coupled axes (rig_warp.h).
+rig_target_cmocka(test_warp)
 rig_target_cmocka(test_target)
 target_link_libraries(test_target PRIVATE rig_params)
 # Golden hashes of every frame the single-axis target sends in scripted

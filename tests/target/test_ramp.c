@@ -9,31 +9,12 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "test_rand.h"
+
 #include "rig_ramp.h"
 
 #define CASES 4000u
 #define BIG   ((int64_t)1 << 60) /* a stroke no case reaches: 2^41 + 2^38 * 20000 < 2^60 */
-
-static uint64_t rng = 0x2545F4914F6CDD1DULL;
-
-static uint64_t next(void)
-{
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return rng;
-}
-
-/* uniform in [lo, hi] */
-static int64_t uniform(int64_t lo, int64_t hi)
-{
-    return lo + (int64_t)(next() % (uint64_t)(hi - lo + 1));
-}
-
-static int64_t abs64(int64_t v)
-{
-    return (v < 0) ? -v : v;
-}
 
 /* steps up to 40 mm/tick, decelerations from 1 LSB to 0.1 mm/tick^2 */
 static void random_axis(int64_t *s0, int64_t *amax)
