@@ -25,3 +25,13 @@ add_test(NAME core.ref_vs_core
                  ${CMAKE_SOURCE_DIR}/bench/core/all-physics.ini
                  ${CMAKE_SOURCE_DIR}/tests/c/plants/single-rod.ini)
 set_tests_properties(core.ref_vs_core PROPERTIES TIMEOUT 900)
+
+# The coupled specimen of issue #18 (a rigid body on 2..4 platens, tyre
+# lift-off) in double: its own executable, so that the ref_vs_core compile does
+# not grow; checked against the host's car (statics, modes) and the analytic
+# beam before the core is compared with it.
+add_executable(ref_coupled ${CMAKE_CURRENT_LIST_DIR}/ref_coupled.cpp)
+set_target_properties(ref_coupled PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_include_directories(ref_coupled SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
+target_compile_options(ref_coupled PRIVATE -O2 -Wall -Wextra -Werror)
+add_test(NAME core.ref_coupled COMMAND ref_coupled)
