@@ -15,32 +15,9 @@ void rig_actuator_init(rig_actuator_t *a, const rig_actuator_coeffs_t *c)
     a->end_stop_hits = 0u;
 }
 
-static unsigned specimen_region(const rig_actuator_coeffs_t *c, int32_t v)
-{
-    unsigned i = (v >= 0) ? 0u : 2u;
-    if (v > c->spec_knee_q16 || v < -c->spec_knee_q16) {
-        ++i;
-    }
-    return i;
-}
-
 int64_t rig_actuator_specimen_force_q16(const rig_actuator_coeffs_t *c, int32_t v_q16)
 {
-    if (!c->specimen_on) {
-        return 0;
-    }
-    const unsigned i = specimen_region(c, v_q16);
-    const int64_t cc = c->spec_c_q16[i >> 1];
-    const int64_t knee = (v_q16 >= 0) ? c->spec_knee_q16 : -(int64_t)c->spec_knee_q16;
-    int64_t f; /* N Q16.16: (N/(mm/s) Q16.16) * (mm/s Q16.16) >> 16 */
-    if ((i & 1u) == 0u) {
-        f = rig_rshift_round(cc * v_q16, 16);
-    } else {
-        const int64_t f_knee = rig_rshift_round(cc * knee, 16);
-        const int64_t above = rig_rshift_round(cc * ((int64_t)v_q16 - knee), 16);
-        f = f_knee + rig_rshift_round(above * c->spec_ratio_q30, 30);
-    }
-    return -f;
+    return c->specimen_on ? -rig_damper_force_q16(&c->damper, v_q16) : 0;
 }
 
 void rig_actuator_input(const rig_actuator_coeffs_t *c, int32_t u_q30, int64_t bu[4])
@@ -82,7 +59,7 @@ void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
                                      c->shift[RIG_ACT_WD]);
     }
     if (c->specimen_on) {
-        const unsigned i = specimen_region(c, v);
+        const unsigned i = rig_damper_region(&c->damper, v);
         v = rig_sat_s32(rig_rshift_round(((int64_t)v - c->spec_dv_q16[i]) * c->spec_g_q30[i], 30));
     }
     if (c->end_stops_on) {
@@ -147,7 +124,7 @@ void rig_actuator_hyd_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, in
     unsigned r = rig_friction_in_band(&c->fric, v0);
     if (c->specimen_on) {
         f += rig_rshift_round(rig_actuator_specimen_force_q16(c, v0), 8);
-        r += 2u * specimen_region(c, v0);
+        r += 2u * rig_damper_region(&c->damper, v0);
     }
     f = rig_clamp_s64(f, -FORCE_BOUND, FORCE_BOUND);
     int32_t v =

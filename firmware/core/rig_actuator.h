@@ -66,9 +66,8 @@
  *     each product is < 2^60 and a row of up to 6 terms cannot overflow int64.
  *   spec_g_q30[4]   Q1.30 (0 < g <= 1), spec_dv_q16[4] Q16.16 mm/s
  *     index 0 compression below knee, 1 above, 2 rebound below, 3 above
- *   spec_c_q16[2]   damping, N per (mm/s), Q16.16 (compression, rebound)
- *   spec_ratio_q30  slope above the knee / below it, Q1.30
- *   spec_knee_q16   blow-off knee, mm/s Q16.16 (INT32_MAX: no knee)
+ *   damper          the law (c per side, ratio, knee): rig_damper.h; the
+ *                   force on the mass is -rig_damper_force_q16(&damper, v)
  *   oil_w_q16       oil-column angular frequency wo, rad/s Q16.16
  *   half_stroke_q16 mm Q16.16
  * Hydraulic actuator (besides hyd and fric, documented in their headers):
@@ -86,6 +85,7 @@
 #include <stdint.h>
 
 #include "rig_config.h"
+#include "rig_damper.h"
 #include "rig_friction.h"
 #include "rig_hydraulic.h"
 #include "rig_valve.h"
@@ -102,9 +102,7 @@ typedef struct rig_actuator_coeffs {
     int32_t half_stroke_q16;
     int32_t spec_g_q30[4];
     int32_t spec_dv_q16[4];
-    int32_t spec_c_q16[2];
-    int32_t spec_ratio_q30;
-    int32_t spec_knee_q16;
+    rig_damper_coeffs_t damper; /* the specimen damper's law (rig_damper.h) */
     uint8_t oil_on;
     uint8_t end_stops_on;
     uint8_t specimen_on;

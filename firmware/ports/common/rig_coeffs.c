@@ -384,12 +384,12 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
     const double knee = v[RIG_P_SPEC_KNEE];
     const double ratio = knee > 0.0 ? v[RIG_P_SPEC_RATIO] : 1.0;
     c->act.specimen_on = (cs[0] > 0.0 || cs[1] > 0.0) ? 1u : 0u;
-    c->act.spec_knee_q16 = knee > 0.0 ? q16(knee) : INT32_MAX;
-    c->act.spec_ratio_q30 = (int32_t)nearbyint(ratio * (double)RIG_Q30_ONE);
+    c->act.damper.knee_q16 = knee > 0.0 ? q16(knee) : INT32_MAX;
+    c->act.damper.ratio_q30 = (int32_t)nearbyint(ratio * (double)RIG_Q30_ONE);
     const double one_e = (1.0 - exp(-h / tau)) * tau; /* (1 - e^(-h/tau)) tau, s */
     for (unsigned s = 0; s < 2u; ++s) {
         const double sign = (s == 0u) ? 1.0 : -1.0;
-        c->act.spec_c_q16[s] = q16(cs[s] / 1000.0);
+        c->act.damper.c_q16[s] = q16(cs[s] / 1000.0);
         /* below the knee: c; above: ratio*c with offset (1-ratio)*c*knee (N) */
         c->act.spec_g_q30[2u * s] =
             (int32_t)nearbyint((double)RIG_Q30_ONE / (1.0 + one_e * cs[s] / mass));

@@ -88,11 +88,11 @@ void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name)
             (long)a->half_stroke_q16);
     print_row(f, "spec_g_q30", a->spec_g_q30, 4u);
     print_row(f, "spec_dv_q16", a->spec_dv_q16, 4u);
-    print_row(f, "spec_c_q16", a->spec_c_q16, 2u);
+    print_row(f, "damper.c_q16", a->damper.c_q16, 2u);
     fprintf(f,
-            "    .spec_ratio_q30 = %ld, .spec_knee_q16 = %ld,\n"
+            "    .damper.ratio_q30 = %ld, .damper.knee_q16 = %ld,\n"
             "    .oil_on = %uu, .end_stops_on = %uu, .specimen_on = %uu,\n",
-            (long)a->spec_ratio_q30, (long)a->spec_knee_q16, (unsigned)a->oil_on,
+            (long)a->damper.ratio_q30, (long)a->damper.knee_q16, (unsigned)a->oil_on,
             (unsigned)a->end_stops_on, (unsigned)a->specimen_on);
     print_hyd(f, &a->hyd);
     fprintf(f,
