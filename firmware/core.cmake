@@ -6,6 +6,7 @@ set(RIG_COMMON_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_params.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_zoh.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_hyd_phys.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_coeffs.c
+    ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_specimen_coeffs.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_capacity.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_coeffs_print.c)
 add_library(rig_params STATIC ${RIG_COMMON_SOURCES})

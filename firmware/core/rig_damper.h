@@ -12,13 +12,14 @@
  * (Inline, as rig_friction.h: both are taken every substep.)
  *
  * Q formats:
- *   v_q16       mm/s Q16.16, |v| <= 2^30 (a saturated state or a difference
- *               of two, |v| < 2^31)
- *   c_q16[2]    N per (mm/s) Q16.16 (compression, rebound), 0 <= c <= 2^27
- *               (2,048 N s/mm): c v < 2^58
+ *   v_q16       mm/s Q16.16 (int32)
+ *   c_q16[2]    N per (mm/s) Q16.16 (compression, rebound), >= 0
  *   ratio_q30   slope above the knee / below it, Q1.30 (0 < ratio <= 1.0)
  *   knee_q16    blow-off knee, mm/s Q16.16 (INT32_MAX: no knee)
- *   result      N Q16.16 in int64, |F| <= c |v| < 2^42 (c <= 2^11 N s/mm, |v| < 2^31)
+ *   result      N Q16.16 in int64
+ * Bounds the caller keeps (no overflow): c_q16 |v_q16| < 2^62, and above the
+ * knee c_q16 |v_q16 - knee_q16| < 2^49, so that ((c (v - knee)) >> 16) *
+ * ratio_q30 < 2^63 (the coupled specimen: c_q16 <= 2^20, |v| <= 2^28).
  */
 #ifndef RIG_DAMPER_H
 #define RIG_DAMPER_H
