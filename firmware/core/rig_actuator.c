@@ -56,11 +56,11 @@ void rig_actuator_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, const 
 {
     int64_t bu[4];
     rig_actuator_input(c, u_q30, bu);
-    rig_actuator_step_bu(a, c, valve, bu);
+    rig_actuator_step_bu(a, c, valve, bu, 0);
 }
 
 void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
-                          const rig_valve_t *valve, const int64_t bu[4])
+                          const rig_valve_t *valve, const int64_t bu[4], int32_t f_ext_q8)
 {
     /* rows of the exact ZOH; every |product| < 2^60 and <= 6 terms per row */
     const int64_t xs = valve->x_q29, ws = valve->w_q29, v0 = a->v_q16;
@@ -80,6 +80,11 @@ void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
         a->wd_q22 = rig_acc_to_state(c->wd_row[0] * xs + c->wd_row[1] * ws + c->wd_row[2] * v0 +
                                          c->wd_row[3] * d0 + c->wd_row[4] * wd0 + bu[RIG_ACT_WD],
                                      c->shift[RIG_ACT_WD]);
+    }
+    if (f_ext_q8 != 0) { /* the held external force (rig_actuator.h): |f gx_m| < 2^61 */
+        v = (int32_t)rig_clamp_s64((int64_t)v +
+                                       rig_rshift_round((int64_t)f_ext_q8 * c->gx_m, c->gx_shift),
+                                   -(int64_t)RIG_STATE_BOUND, (int64_t)RIG_STATE_BOUND);
     }
     if (c->specimen_on) {
         const unsigned i = specimen_region(c, v);
@@ -138,12 +143,14 @@ int32_t rig_actuator_specimen_now_q8(const rig_actuator_t *a, const rig_actuator
 #define FORCE_BOUND ((int64_t)INT32_MAX)
 
 void rig_actuator_hyd_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, int32_t xs0_q29,
-                           int32_t xs1_q29)
+                           int32_t xs1_q29, int32_t f_ext_q8)
 {
-    /* 1. velocity of the next half substep from the forces now */
+    /* 1. velocity of the next half substep from the forces now (the
+     * external force held over the substep among them) */
     const int32_t v0 = a->v_q16, x0 = a->x_q16;
     int64_t f = rig_hyd_force_q8(&a->hyd, &c->hyd) + rig_friction_force_q8(&c->fric, v0) -
                 rig_rshift_round((int64_t)c->spring_q16 * x0, 24);
+    f += f_ext_q8;
     unsigned r = rig_friction_in_band(&c->fric, v0);
     if (c->specimen_on) {
         f += rig_rshift_round(rig_actuator_specimen_force_q16(c, v0), 8);

@@ -30,6 +30,39 @@
  * End stops (optional): after every substep the piston and the mass stay
  * within +-stroke/2; the velocity pointing further out is zeroed there.
  *
+ * EXTERNAL FORCE (f_ext, N Q24.8, positive in +x, held over the substep: the
+ * coupled specimen's reaction on the platen, issue 18; 0 on a single axis)
+ *
+ * Linear actuator: with the force, eq. 5 reads
+ *   v' = (v_max x_s - v) / tau + F / M       (tau = M/k_d)
+ * and a force F held over h adds to the ZOH rows' velocity
+ *   dv = F/M * integral_0^h e^(-(h-s)/tau) ds = F (1 - e^(-h/tau)) tau / M,
+ * in m/s, x1000 for mm/s: gx = (1 - e^(-h/tau)) tau 1000 / M mm/s per N,
+ * exact for any h (h << tau: h/M, the impulse; h >> tau: tau/M = 1/k_d, the
+ * velocity the force holds against the valve's damping k_d). Applied after
+ * the ZOH rows and before the damper (which then takes it implicitly like
+ * the rest of v), skipped when f_ext == 0, so a tick without it is unchanged
+ * bit for bit:
+ *   v <- clamp(v + rshift_round(f_ext * gx_m, gx_shift), +-2^30)
+ *   (gx_m, gx_shift: gx in (mm/s Q16.16) per (N Q24.8), gx * 256.)
+ * Like the damper, it acts on v only: x takes it through its row in the next
+ * substep, a lag of the ZOH's x term F tau (h - (1 - e^(-h/tau)) tau) / M
+ * (< h^2 F / (2M), e.g. 7.5 um at 3 kN on 50 kg at h = 0.5 ms), which does
+ * not accumulate. With the oil column on, the force is taken the same way, on
+ * the piston's v (the oil-column shortcut; the rows' own v' = (v_max x_s -
+ * v)/tau does not carry F/M): physically it acts on the mass side of the oil
+ * spring, which would need a force column in all four rows; as long as the
+ * oil column is far above the coupling's frequencies the two agree.
+ *
+ * Hydraulic actuator: f_ext is one more term of the force sum F below, added
+ * before the +-2^31 clamp (adding 0 is exact), so it gets the same linearly
+ * implicit gain g_r as the oil force; in steady state (v = 0, valve at null,
+ * piston blocked) P1 A1 - P2 A2 = -f_ext - F_spec - F_fric.
+ *
+ * Bounds: |f_ext| <= 2^31 (8.4 MN, the int32 range), |gx_m| <= 2^30: the
+ * product is < 2^61 (< 2^62 with the rounding); the hydraulic sum of at most
+ * five terms of <= 2^33 each fits int64 with room to spare.
+ *
  * THE HYDRAULIC ACTUATOR (hyd.on == 1, rig_actuator_hyd_step)
  *
  * Force balance on the moving mass M (piston, rod, fixture):
@@ -79,6 +112,10 @@
  *                   |gv_m| <= 2^30, so the product is < 2^61;
  *                   r = 2 * damper region + (inside the friction band)
  *   h_m, h_shift    h: dx (mm Q16.16) = v (mm/s Q16.16) * h_m >> h_shift
+ * Linear actuator, external force:
+ *   gx_m, gx_shift  gx: dv (mm/s Q16.16) = f_ext (N Q24.8) * gx_m >> gx_shift,
+ *                   0 < gx_m <= 2^30 (0 with the hydraulic actuator, which
+ *                   does not use them)
  */
 #ifndef RIG_ACTUATOR_H
 #define RIG_ACTUATOR_H
@@ -116,6 +153,9 @@ typedef struct rig_actuator_coeffs {
     uint8_t gv_shift[8];
     int32_t h_m;
     uint8_t h_shift;
+    /* linear actuator: the held external force (rig_actuator_step_bu) */
+    int32_t gx_m;
+    uint8_t gx_shift;
 } rig_actuator_coeffs_t;
 
 /* State; end_stop_hits is a per-play counter (saturating) from
@@ -133,15 +173,18 @@ typedef struct rig_actuator {
  * chambers at their rest pressures. */
 void rig_actuator_init(rig_actuator_t *a, const rig_actuator_coeffs_t *c);
 
-/* One substep with u held; `valve` is the spool state at the start of it. */
+/* One substep with u held; `valve` is the spool state at the start of it
+ * (no external force). */
 void rig_actuator_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, const rig_valve_t *valve,
                        int32_t u_q30);
 
 /* Split for the loop (see rig_valve_input): the input products of the four
- * rows (v, x, d, wd) once per tick, then substeps with them. */
+ * rows (v, x, d, wd) once per tick, then substeps with them. f_ext_q8 is the
+ * external force on the piston held over the substep, N Q24.8, positive in
+ * +x (0: none, the path of rig_actuator_step; see EXTERNAL FORCE above). */
 void rig_actuator_input(const rig_actuator_coeffs_t *c, int32_t u_q30, int64_t bu[4]);
 void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
-                          const rig_valve_t *valve, const int64_t bu[4]);
+                          const rig_valve_t *valve, const int64_t bu[4], int32_t f_ext_q8);
 
 /* Position and velocity of the moving mass (piston plus oil deflection). */
 int32_t rig_actuator_pos_q16(const rig_actuator_t *a, const rig_actuator_coeffs_t *c);
@@ -156,8 +199,10 @@ int64_t rig_actuator_specimen_force_q16(const rig_actuator_coeffs_t *c, int32_t 
 int32_t rig_actuator_specimen_now_q8(const rig_actuator_t *a, const rig_actuator_coeffs_t *c);
 
 /* One substep of the hydraulic actuator (c->hyd.on): the spool at the start
- * and at the end of the substep (the valve is stepped first), Q2.29. */
+ * and at the end of the substep (the valve is stepped first), Q2.29, and the
+ * external force on the piston held over the substep, N Q24.8, positive in
+ * +x (0: none; see EXTERNAL FORCE above). */
 void rig_actuator_hyd_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, int32_t xs0_q29,
-                           int32_t xs1_q29);
+                           int32_t xs1_q29, int32_t f_ext_q8);
 
 #endif /* RIG_ACTUATOR_H */

@@ -40,28 +40,30 @@ static RIG_ALWAYS_INLINE void begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_lo
 
 /* One substep of the hydraulic actuator: valve first, so that the flows take
  * the spool halfway through the substep. */
-static RIG_ALWAYS_INLINE void substep_hyd(rig_loop_t *loop, const rig_loop_tick_t *st)
+static RIG_ALWAYS_INLINE void substep_hyd(rig_loop_t *loop, const rig_loop_tick_t *st,
+                                          int32_t f_ext_q8)
 {
     const int32_t xs0 = loop->valve.x_q29;
     rig_valve_step_bu(&loop->valve, &loop->c->valve, st->bu_valve);
-    rig_actuator_hyd_step(&loop->act, &loop->c->act, xs0, loop->valve.x_q29);
+    rig_actuator_hyd_step(&loop->act, &loop->c->act, xs0, loop->valve.x_q29, f_ext_q8);
 }
 
 /* One substep of the linear actuator: actuator first, so that its rows take
  * the valve state at the substep's start. */
-static RIG_ALWAYS_INLINE void substep_linear(rig_loop_t *loop, const rig_loop_tick_t *st)
+static RIG_ALWAYS_INLINE void substep_linear(rig_loop_t *loop, const rig_loop_tick_t *st,
+                                             int32_t f_ext_q8)
 {
-    rig_actuator_step_bu(&loop->act, &loop->c->act, &loop->valve, st->bu_act);
+    rig_actuator_step_bu(&loop->act, &loop->c->act, &loop->valve, st->bu_act, f_ext_q8);
     rig_valve_step_bu(&loop->valve, &loop->c->valve, st->bu_valve);
 }
 
-void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st)
+void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st, int32_t f_ext_q8)
 {
     RIG_ASSERT(loop != 0 && st != 0 && loop->c != 0);
     if (loop->c->act.hyd.on) {
-        substep_hyd(loop, st);
+        substep_hyd(loop, st, f_ext_q8);
     } else {
-        substep_linear(loop, st);
+        substep_linear(loop, st, f_ext_q8);
     }
 }
 
@@ -104,11 +106,11 @@ void rig_loop_step(rig_loop_t *loop, uint32_t tick, int32_t ref_mm_q16, rig_loop
     begin(loop, ref_mm_q16, &st);
     if (loop->c->act.hyd.on) { /* the actuator's kind chosen once per tick */
         for (uint32_t k = 0; k < n; ++k) {
-            substep_hyd(loop, &st);
+            substep_hyd(loop, &st, 0);
         }
     } else {
         for (uint32_t k = 0; k < n; ++k) {
-            substep_linear(loop, &st);
+            substep_linear(loop, &st, 0);
         }
     }
     finish(loop, tick, &st, out);

@@ -56,7 +56,14 @@ static inline uint32_t rig_loop_substeps(const rig_loop_t *loop)
     return (n == 0u || n > RIG_MAX_SUBSTEPS) ? 1u : n;
 }
 void rig_loop_begin(rig_loop_t *loop, int32_t ref_mm_q16, rig_loop_tick_t *st);
-void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st);
+/* One substep with an external force on the piston (the platen), f_ext_q8,
+ * N Q24.8, positive in +x, held over the substep: the coupled specimen's
+ * reaction (issue 18), computed by the caller between substeps from
+ * rig_actuator_pos_q16 / rig_actuator_vel_q16. Any int32 value (|f_ext| <=
+ * 2^31, 8.4 MN); rig_loop_step passes 0, which is exact (the hydraulic
+ * actuator adds it to its int64 force sum, the linear one skips it). How it
+ * enters each actuator: rig_actuator.h, EXTERNAL FORCE. */
+void rig_loop_substep(rig_loop_t *loop, const rig_loop_tick_t *st, int32_t f_ext_q8);
 void rig_loop_finish(rig_loop_t *loop, uint32_t tick, const rig_loop_tick_t *st,
                      rig_loop_out_t *out);
 

@@ -127,7 +127,7 @@ static void split_equals_step(const rig_coeffs_t *c, uint32_t ticks)
         rig_loop_tick_t st;
         rig_loop_begin(&b, ref, &st);
         for (uint32_t k = 0; k < rig_loop_substeps(&b); ++k) {
-            rig_loop_substep(&b, &st);
+            rig_loop_substep(&b, &st, 0);
         }
         rig_loop_finish(&b, i, &st, &ob);
         assert_memory_equal(&oa, &ob, sizeof oa);

@@ -81,7 +81,7 @@ static void hold(rig_actuator_t *a, const rig_coeffs_t *c, double xs, unsigned n
 {
     const int32_t s = (int32_t)lrint(xs * Q29);
     for (unsigned i = 0; i < n; ++i) {
-        rig_actuator_hyd_step(a, &c->act, s, s);
+        rig_actuator_hyd_step(a, &c->act, s, s, 0);
     }
 }
 
@@ -205,7 +205,7 @@ static void oil_column_at(const char *plant, double x0)
     int crossings = 0;
     int32_t prev = a.v_q16;
     for (unsigned n = 1; n < 40000u; ++n) {
-        rig_actuator_hyd_step(&a, &c.act, 0, 0);
+        rig_actuator_hyd_step(&a, &c.act, 0, 0, 0);
         if (prev < 0 && a.v_q16 >= 0) {
             const double t = (n - 1 + (double)-prev / (double)(a.v_q16 - prev)) * hstep;
             if (first < 0.0) {
@@ -250,7 +250,7 @@ static void test_friction_breakaway(void **state)
     double f_at_break = -1.0, v_stuck = 0.0;
     for (unsigned n = 0; n < 20000u && f_at_break < 0.0; ++n) {
         const double f = (double)rig_hyd_force_q8(&a.hyd, &c.act.hyd) / 256.0;
-        rig_actuator_hyd_step(&a, &c.act, xs, xs);
+        rig_actuator_hyd_step(&a, &c.act, xs, xs, 0);
         const double v = a.v_q16 / Q16;
         if (v > band) {
             f_at_break = f;
@@ -305,7 +305,7 @@ static void test_energy_never_increases(void **state)
         const double v0 = a.v_q16 / Q16, x = a.x_q16 / Q16;
         const double eh = chamber_energy(h.f1, h.l1 + x, h.b, a.hyd.p_q30[0] / Q30) +
                           chamber_energy(h.f2, h.l2 - x, h.b, a.hyd.p_q30[1] / Q30);
-        rig_actuator_hyd_step(&a, &c.act, 0, 0);
+        rig_actuator_hyd_step(&a, &c.act, 0, 0, 0);
         const double e = 0.5 * h.mass * v0 * (a.v_q16 / Q16) * 1e-6 + eh;
         if (n == 0u) {
             e0 = e;

@@ -376,6 +376,13 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
             rate, substeps);
     }
     c->valve.spool_limit_q29 = (int32_t)nearbyint(v[RIG_P_SPOOL_LIMIT] * (double)RIG_Q29_ONE);
+    /* the linear actuator's gain of a held external force (rig_actuator.h):
+     * (1 - e^(-h/tau)) tau 1000 / M mm/s per N, in (mm/s Q16.16) per (N Q24.8) */
+    if (!ph.on && scaled(-expm1(-h / tau) * tau * 1000.0 / v[RIG_P_MASS_KG] * 256.0, &c->act.gx_m,
+                         &c->act.gx_shift) != 0) {
+        return rig_params_fail(err, errlen, "%s: external-force gain out of its fixed-point range",
+                               rig_param_table[RIG_P_MASS_KG].key);
+    }
 
     c->act.half_stroke_q16 = q16(stroke / 2.0);
     c->act.end_stops_on = v[RIG_P_END_STOPS] != 0.0 ? 1u : 0u;

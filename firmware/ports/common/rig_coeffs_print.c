@@ -107,7 +107,11 @@ void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name)
     for (unsigned i = 0; i < 8u; ++i) {
         fprintf(f, "%s%u", i ? ", " : "", (unsigned)a->gv_shift[i]);
     }
-    fprintf(f, "},\n    .h_m = %ld, .h_shift = %u},\n", (long)a->h_m, (unsigned)a->h_shift);
+    fprintf(f, "},\n    .h_m = %ld, .h_shift = %u", (long)a->h_m, (unsigned)a->h_shift);
+    if (a->gx_m != 0) { /* the hydraulic actuator's header stays as it was */
+        fprintf(f, ",\n    .gx_m = %ld, .gx_shift = %u", (long)a->gx_m, (unsigned)a->gx_shift);
+    }
+    fprintf(f, "},\n");
     print_sensor(f, "sensor", &c->sensor);
     print_sensor(f, "load_cell", &c->load_cell);
     fprintf(f, "    .load_cell_on = %uu,\n", (unsigned)c->load_cell_on);
