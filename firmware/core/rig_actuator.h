@@ -34,32 +34,41 @@
  * coupled specimen's reaction on the platen, issue 18; 0 on a single axis)
  *
  * Linear actuator: with the force, eq. 5 reads
- *   v' = (v_max x_s - v) / tau + F / M       (tau = M/k_d)
- * and a force F held over h adds to the ZOH rows' velocity
- *   dv = F/M * integral_0^h e^(-(h-s)/tau) ds = F (1 - e^(-h/tau)) tau / M,
- * in m/s, x1000 for mm/s: gx = (1 - e^(-h/tau)) tau 1000 / M mm/s per N,
- * exact for any h (h << tau: h/M, the impulse; h >> tau: tau/M = 1/k_d, the
- * velocity the force holds against the valve's damping k_d). Applied after
- * the ZOH rows and before the damper (which then takes it implicitly like
- * the rest of v), skipped when f_ext == 0, so a tick without it is unchanged
- * bit for bit:
- *   v <- clamp(v + rshift_round(f_ext * gx_m, gx_shift), +-2^30)
- *   (gx_m, gx_shift: gx in (mm/s Q16.16) per (N Q24.8), gx * 256.)
- * Like the damper, it acts on v only: x takes it through its row in the next
- * substep, a lag of the ZOH's x term F tau (h - (1 - e^(-h/tau)) tau) / M
- * (< h^2 F / (2M), e.g. 7.5 um at 3 kN on 50 kg at h = 0.5 ms), which does
- * not accumulate. With the oil column on, the force is taken the same way, on
- * the piston's v (the oil-column shortcut; the rows' own v' = (v_max x_s -
- * v)/tau does not carry F/M): physically it acts on the mass side of the oil
- * spring, which would need a force column in all four rows; as long as the
- * oil column is far above the coupling's frequencies the two agree.
+ *   v' = (v_max x_s - v) / tau + F / M,  x' = v      (tau = M/k_d)
+ * and, the system being linear, a force F held over h adds to the ZOH rows'
+ * result its own exact ZOH (s the time since the substep's start):
+ *   dv = F/M integral_0^h e^(-(h-s)/tau) ds        = F tau (1 - e^(-h/tau)) / M
+ *   dx = integral_0^h dv(s) ds = F tau (h - tau (1 - e^(-h/tau))) / M
+ * in m/s and m, x1000 for mm: gx_v = tau (1 - e^(-h/tau)) 1000/M mm/s per N,
+ * gx_x = tau (h - tau (1 - e^(-h/tau))) 1000/M mm per N, exact for any h
+ * (h << tau: the impulse h/M and h^2/(2M); h >> tau: v = F tau/M = F/k_d,
+ * the velocity the force holds against the valve's damping k_d). The x term
+ * matters: without it x would take the force only through the next
+ * substep's row, which lets v decay toward v_max x_s, and the position rate
+ * would fall short of v by F tau/M (1 - tau (1 - e^(-h/tau))/h) for good
+ * (51 % of the force's velocity at tau = 0.3 ms, h = 0.5 ms).
+ * Applied after the ZOH rows and before the damper (which then takes it
+ * implicitly like the rest of v) and the end stops, skipped when f_ext == 0,
+ * so a substep without it is unchanged bit for bit:
+ *   v <- clamp(v + rshift_round(f_ext * gx_m[V], gx_shift[V]), +-2^30)
+ *   x <- clamp(x + rshift_round(f_ext * gx_m[X], gx_shift[X]), +-2^30)
+ *   (gx in (mm/s Q16.16) resp. (mm Q16.16) per (N Q24.8): gx * 256.)
+ * With the oil column on, the force is taken the same way, on the piston's
+ * v and x (the oil-column shortcut, as for the damper): the d, wd rows are
+ * driven by v' = (v_max x_s - v)/tau without F/M, so the mass follows the
+ * piston through the oil spring as it does without the force. Physically
+ * the force acts on the mass side of the oil spring; that needs a force
+ * column of its own in the d and wd rows and is not modelled.
+ * What is left out is the oil column's own compliance, a static deflection
+ * F/(M wo^2) (17 um for 3 kN on 50 kg at 300 Hz), and the resonance near
+ * wo; it is small while wo is far above the coupling's frequencies.
  *
  * Hydraulic actuator: f_ext is one more term of the force sum F below, added
  * before the +-2^31 clamp (adding 0 is exact), so it gets the same linearly
  * implicit gain g_r as the oil force; in steady state (v = 0, valve at null,
  * piston blocked) P1 A1 - P2 A2 = -f_ext - F_spec - F_fric.
  *
- * Bounds: |f_ext| <= 2^31 (8.4 MN, the int32 range), |gx_m| <= 2^30: the
+ * Bounds: |f_ext| <= 2^31 (8.4 MN, the int32 range), |gx_m| <= 2^30: each
  * product is < 2^61 (< 2^62 with the rounding); the hydraulic sum of at most
  * five terms of <= 2^33 each fits int64 with room to spare.
  *
@@ -113,7 +122,8 @@
  *                   r = 2 * damper region + (inside the friction band)
  *   h_m, h_shift    h: dx (mm Q16.16) = v (mm/s Q16.16) * h_m >> h_shift
  * Linear actuator, external force:
- *   gx_m, gx_shift  gx: dv (mm/s Q16.16) = f_ext (N Q24.8) * gx_m >> gx_shift,
+ *   gx_m[2], gx_shift[2]  dv (mm/s Q16.16) = f_ext (N Q24.8) * gx_m[0] >> gx_shift[0],
+ *                   dx (mm Q16.16) = f_ext * gx_m[1] >> gx_shift[1];
  *                   0 < gx_m <= 2^30 (0 with the hydraulic actuator, which
  *                   does not use them)
  */
@@ -154,8 +164,8 @@ typedef struct rig_actuator_coeffs {
     int32_t h_m;
     uint8_t h_shift;
     /* linear actuator: the held external force (rig_actuator_step_bu) */
-    int32_t gx_m;
-    uint8_t gx_shift;
+    int32_t gx_m[2]; /* v, x (RIG_ACT_V, RIG_ACT_X) */
+    uint8_t gx_shift[2];
 } rig_actuator_coeffs_t;
 
 /* State; end_stop_hits is a per-play counter (saturating) from

@@ -391,6 +391,66 @@ static void test_specimen_force_sign(void **state)
     assert_true(fabs(vel[1][1] - 225.0 / (1.0 + 4000.0 * 0.3e-3 / 50.0)) < 0.3);
 }
 
+/* A held external force on the linear actuator (rig_actuator.h, EXTERNAL
+ * FORCE), the valve held at a fixed spool x_s (at rest: w_s = 0, u = x_s).
+ * Eq. 5 with the force, v' = (v_max x_s - v)/tau + F/M, from rest:
+ *   v(t) = v_inf (1 - e^(-t/tau)),  x(t) = v_inf (t - tau (1 - e^(-t/tau))),
+ *   v_inf = v_max x_s + 1000 F tau / M  (mm/s; F in N, M in kg, tau in s).
+ * Bounds, in LSB of Q16.16: each substep rounds v twice (its row, the force
+ * term; 1 LSB) and the error so far decays by e^(-h/tau), so |e_v| <= (1 +
+ * 0.1) / (1 - e^(-h/tau)) (0.1 for the coefficients' own rounding, < 2^-29
+ * of each term); x adds its two roundings and a share of e_v of tau (1 -
+ * e^(-h/tau)) < 0.01 per substep: |e_x| <= 1.1 n after n substeps. */
+static void force_vs_eq5(double tau_ms, double f_n)
+{
+    const rig_coeffs_t c = coeffs_with("actuator.time_constant_ms", tau_ms, "actuator.end_stops",
+                                       0.0, "specimen.compression_n_s_m", 0.0, NULL);
+    const int32_t u = RIG_Q30_ONE / 8;
+    const double xs = 0.125, tau = tau_ms * 1e-3, mass = 50.0, vmax = 4500.0;
+    const double h = 1.0 / (c.rate_hz * (double)c.substeps);
+    const double v_inf = vmax * xs + 1000.0 * f_n * tau / mass;
+    const double bound_v = 1.1 / -expm1(-h / tau);
+    rig_valve_t valve;
+    rig_valve_init(&valve);
+    valve.x_q29 = RIG_Q29_ONE / 8; /* at rest at u */
+    rig_actuator_t a;
+    rig_actuator_init(&a, &c.act);
+    int64_t bu[4];
+    rig_actuator_input(&c.act, u, bu);
+    const int32_t f_q8 = (int32_t)lrint(f_n * 256.0);
+    double worst_v = 0.0, worst_x = 0.0;
+    const unsigned n = 400u; /* 0.2 s: 40 (5 ms) and 667 (0.3 ms) time constants */
+    for (unsigned k = 1; k <= n; ++k) {
+        rig_actuator_step_bu(&a, &c.act, &valve, bu, f_q8);
+        const double t = k * h, e = -expm1(-t / tau);
+        const double ev = fabs(a.v_q16 - v_inf * e * 65536.0);
+        const double ex = fabs(a.x_q16 - v_inf * (t - tau * e) * 65536.0);
+        worst_v = fmax(worst_v, ev);
+        worst_x = fmax(worst_x, ex / (1.1 * k));
+        if (ev > bound_v || ex > 1.1 * k) {
+            fail_msg("tau %g ms, F %g N, substep %u: v %.6f mm/s (eq. 5 %.6f), x %.6f mm "
+                     "(eq. 5 %.6f)",
+                     tau_ms, f_n, k, mm(a.v_q16), v_inf * e, mm(a.x_q16), v_inf * (t - tau * e));
+        }
+    }
+    print_message("external force %+g N, tau %g ms: v_inf %.3f mm/s, max |e_v| %.2f LSB (bound "
+                  "%.1f), max |e_x| %.3f of its bound\n",
+                  f_n, tau_ms, v_inf, worst_v, bound_v, worst_x);
+    /* the force's share of v is far above the bound: a force lost or of the
+     * wrong sign fails above */
+    assert_true(fabs(1000.0 * f_n * tau / mass) * -expm1(-(double)n * h / tau) * 65536.0 >
+                100.0 * bound_v);
+}
+
+static void test_actuator_external_force(void **state)
+{
+    (void)state;
+    force_vs_eq5(0.3, 2000.0);  /* the default plant: 12 mm/s from 2 kN */
+    force_vs_eq5(5.0, 2000.0);  /* 200 mm/s, over several substeps */
+    force_vs_eq5(5.0, -3000.0); /* against the motion: 562.5 - 300 mm/s */
+    force_vs_eq5(20.0, 500.0);  /* tau > h by 40 */
+}
+
 /* ----------------------------------------------------------- sensor --- */
 
 static void test_sensor_quantisation_and_noise(void **state)
@@ -443,6 +503,7 @@ int main(void)
         cmocka_unit_test(test_actuator_velocity_limit),
         cmocka_unit_test(test_actuator_end_stops),
         cmocka_unit_test(test_specimen_force_sign),
+        cmocka_unit_test(test_actuator_external_force),
         cmocka_unit_test(test_sensor_quantisation_and_noise),
     };
     return cmocka_run_group_tests_name("core blocks", tests, NULL, NULL);

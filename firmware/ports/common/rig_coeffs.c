@@ -376,12 +376,20 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
             rate, substeps);
     }
     c->valve.spool_limit_q29 = (int32_t)nearbyint(v[RIG_P_SPOOL_LIMIT] * (double)RIG_Q29_ONE);
-    /* the linear actuator's gain of a held external force (rig_actuator.h):
-     * (1 - e^(-h/tau)) tau 1000 / M mm/s per N, in (mm/s Q16.16) per (N Q24.8) */
-    if (!ph.on && scaled(-expm1(-h / tau) * tau * 1000.0 / v[RIG_P_MASS_KG] * 256.0, &c->act.gx_m,
-                         &c->act.gx_shift) != 0) {
-        return rig_params_fail(err, errlen, "%s: external-force gain out of its fixed-point range",
-                               rig_param_table[RIG_P_MASS_KG].key);
+    if (!ph.on) {
+        /* the linear actuator's ZOH of a held external force (rig_actuator.h):
+         * tau (1 - e^(-r)) 1000/M mm/s and tau^2 (r - (1 - e^(-r))) 1000/M mm
+         * per N, r = h/tau (the series below 1e-3: no cancellation), in Q16.16
+         * per N Q24.8 (x 256) */
+        const double r = h / tau, g = 1000.0 / v[RIG_P_MASS_KG] * 256.0;
+        const double rx = r < 1e-3 ? r * r * (0.5 - r * (1.0 / 6.0 - r / 24.0)) : r + expm1(-r);
+        if (scaled(-expm1(-r) * tau * g, &c->act.gx_m[RIG_ACT_V], &c->act.gx_shift[RIG_ACT_V]) !=
+                0 ||
+            scaled(rx * tau * tau * g, &c->act.gx_m[RIG_ACT_X], &c->act.gx_shift[RIG_ACT_X]) != 0) {
+            return rig_params_fail(err, errlen,
+                                   "%s: external-force gain out of its fixed-point range",
+                                   rig_param_table[RIG_P_MASS_KG].key);
+        }
     }
 
     c->act.half_stroke_q16 = q16(stroke / 2.0);

@@ -108,8 +108,9 @@ void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name)
         fprintf(f, "%s%u", i ? ", " : "", (unsigned)a->gv_shift[i]);
     }
     fprintf(f, "},\n    .h_m = %ld, .h_shift = %u", (long)a->h_m, (unsigned)a->h_shift);
-    if (a->gx_m != 0) { /* the hydraulic actuator's header stays as it was */
-        fprintf(f, ",\n    .gx_m = %ld, .gx_shift = %u", (long)a->gx_m, (unsigned)a->gx_shift);
+    if (a->gx_m[0] != 0 || a->gx_m[1] != 0) { /* a hydraulic actuator's header stays as it was */
+        fprintf(f, ",\n    .gx_m = {%ld, %ld}, .gx_shift = {%u, %u}", (long)a->gx_m[0],
+                (long)a->gx_m[1], (unsigned)a->gx_shift[0], (unsigned)a->gx_shift[1]);
     }
     fprintf(f, "},\n");
     print_sensor(f, "sensor", &c->sensor);
