@@ -59,6 +59,14 @@ void rig_actuator_step(rig_actuator_t *a, const rig_actuator_coeffs_t *c, const 
     rig_actuator_step_bu(a, c, valve, bu, 0);
 }
 
+/* state + f * m >> shift, saturated to +-RIG_STATE_BOUND: |f| <= 2^31 N Q24.8
+ * and |m| <= 2^30, so the product is < 2^61. */
+static int32_t add_force(int32_t state, int32_t f_q8, int32_t m, uint8_t shift)
+{
+    return (int32_t)rig_clamp_s64((int64_t)state + rig_rshift_round((int64_t)f_q8 * m, shift),
+                                  -(int64_t)RIG_STATE_BOUND, (int64_t)RIG_STATE_BOUND);
+}
+
 void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
                           const rig_valve_t *valve, const int64_t bu[4], int32_t f_ext_q8)
 {
@@ -81,14 +89,9 @@ void rig_actuator_step_bu(rig_actuator_t *a, const rig_actuator_coeffs_t *c,
                                          c->wd_row[3] * d0 + c->wd_row[4] * wd0 + bu[RIG_ACT_WD],
                                      c->shift[RIG_ACT_WD]);
     }
-    if (f_ext_q8 != 0) { /* the held external force's ZOH (rig_actuator.h): |f gx_m| < 2^61 */
-        const int64_t f = f_ext_q8;
-        v = (int32_t)rig_clamp_s64(
-            (int64_t)v + rig_rshift_round(f * c->gx_m[RIG_ACT_V], c->gx_shift[RIG_ACT_V]),
-            -(int64_t)RIG_STATE_BOUND, (int64_t)RIG_STATE_BOUND);
-        x = (int32_t)rig_clamp_s64(
-            (int64_t)x + rig_rshift_round(f * c->gx_m[RIG_ACT_X], c->gx_shift[RIG_ACT_X]),
-            -(int64_t)RIG_STATE_BOUND, (int64_t)RIG_STATE_BOUND);
+    if (f_ext_q8 != 0) { /* the held external force's ZOH (rig_actuator.h) */
+        v = add_force(v, f_ext_q8, c->gx_m[RIG_ACT_V], c->gx_shift[RIG_ACT_V]);
+        x = add_force(x, f_ext_q8, c->gx_m[RIG_ACT_X], c->gx_shift[RIG_ACT_X]);
     }
     if (c->specimen_on) {
         const unsigned i = specimen_region(c, v);

@@ -381,6 +381,108 @@ static void test_load_cell(void **state)
     assert_true(fabs(sqrt(s2 / 20000.0) - 50.0) < 1.5);
 }
 
+/* -------------------------------------------------------- external force --- */
+
+/* Valve at null (zero lap, no leakage: the chambers are shut), piston free
+ * (no end stops, no Coulomb friction; viscous friction damps the oil
+ * column's ringing): a constant external force F (rig_actuator.h, EXTERNAL
+ * FORCE) pushes the piston until the oil force balances it, P1 A1 - P2 A2 =
+ * -F, over the oil-column stiffness k = beta (A1^2/V1 + A2^2/V2): x = F/k to
+ * first order (1 % for the linear-beta chambers' curvature and V1, V2 at x).
+ * The discrete rest: x and the pressures stop; v may keep a few LSB too small
+ * to move x by half an LSB in a substep (31 LSB, 0.5 um/s, at 5 kN), so the
+ * balance is F_oil + F + F_fric(v) = 0 within the force that moves v by half
+ * an LSB, 0.5 / (65536 g_r) N (0.002 N here; bound 0.01 N), and F_oil + F = 0
+ * within 0.05 N (that and the viscous force of the rest velocity). */
+static void test_external_force_balance(void **state)
+{
+    (void)state;
+    const rig_coeffs_t c = coeffs_from(
+        MTS850, "valve.lap = 0\nactuator.leakage_l_min_bar = 0\nactuator.end_stops = 0\n"
+                "friction.coulomb_n = 0\nfriction.breakaway_n = 0\n"
+                "friction.viscous_n_s_m = 20000\n");
+    const hand_t h = hand();
+    const double v1 = h.v0 + h.a1 * h.half / 1000.0, v2 = h.v0 + h.a2 * h.half / 1000.0;
+    const double k = h.beta * (h.a1 * h.a1 / v1 + h.a2 * h.a2 / v2) / 1000.0; /* N/mm */
+    static const double forces[] = { 0.0, 5000.0, -6000.0 }; /* the shut chambers hold 9.2 kN */
+    for (size_t i = 0; i < 3u; ++i) {
+        const double f = forces[i];
+        rig_actuator_t a;
+        rig_actuator_init(&a, &c.act);
+        const unsigned n = 4u * c.rate_hz * c.substeps; /* 4 s: the slow mode k/c is 350/s */
+        int32_t x_end = 0, p1_end = 0;
+        for (unsigned j = 0; j < n; ++j) {
+            rig_actuator_hyd_step(&a, &c.act, 0, 0, (int32_t)lrint(f * 256.0));
+            if (j == n - 1000u) {
+                x_end = a.x_q16;
+                p1_end = a.hyd.p_q30[0];
+            }
+        }
+        const double f_oil = (double)rig_hyd_force_q8(&a.hyd, &c.act.hyd) / 256.0;
+        const double f_fric = (double)rig_friction_force_q8(&c.act.fric, a.v_q16) / 256.0;
+        const unsigned r = rig_friction_in_band(&c.act.fric, a.v_q16);
+        const double half_lsb = 0.5 / (256.0 * ldexp(c.act.gv_m[r], -c.act.gv_shift[r]));
+        const double x = a.x_q16 / Q16;
+        print_message("external force %+7.0f N: oil force %+10.4f N, friction %+.4f N (half an "
+                      "LSB of v: %.4f N), x %+.5f mm (F/k %+.5f, k %.0f N/mm), v %d LSB\n",
+                      f, f_oil, f_fric, half_lsb, x, f / k, k, (int)a.v_q16);
+        assert_int_equal(a.x_q16, x_end); /* at rest */
+        assert_int_equal(a.hyd.p_q30[0], p1_end);
+        assert_true(half_lsb < 0.01);
+        assert_true(fabs(f_oil + f + f_fric) <= 0.01);
+        assert_true(fabs(f_oil + f) <= 0.05);
+        assert_true(fabs(x - f / k) <= 0.01 * fabs(f / k) + 1.0 / Q16);
+    }
+}
+
+/* The specimen spring as an external force: f_ext = -k x computed outside,
+ * between substeps, from the piston position at the substep's start, on a
+ * rig without the built-in spring, runs the same as the built-in
+ * specimen.spring_n_mm (same coefficients otherwise, the closed loop with
+ * friction, damper and noise, a drive through +-20 mm): the force enters the
+ * same int64 sum with the same rounding (rig_rshift_round is symmetric), so
+ * the bound is 0 LSB on every state of every tick. */
+static void test_external_force_is_the_spring(void **state)
+{
+    (void)state;
+    const rig_coeffs_t with =
+        coeffs_from(MTS850, "specimen.spring_n_mm = 40\nspecimen.compression_n_s_m = 1500\n"
+                            "specimen.rebound_n_s_m = 4000\nfriction.breakaway_n = 300\n"
+                            "sensor.noise_um_rms = 5\n");
+    rig_coeffs_t without = with;
+    without.act.spring_q16 = 0;
+    assert_true(with.act.spring_q16 == 40 * 65536);
+    static rig_loop_t a, b;
+    rig_loop_init(&a, &with);
+    rig_loop_init(&b, &without);
+    int64_t f_peak = 0;
+    for (uint32_t i = 0; i < 3000u; ++i) {
+        const double r = 20.0 * sin(2.0 * PI * 2.0 * i / (double)with.rate_hz) +
+                         2.0 * sin(2.0 * PI * 37.0 * i / (double)with.rate_hz);
+        const int32_t ref = (int32_t)lrint(r * Q16);
+        rig_loop_out_t oa, ob;
+        rig_loop_step(&a, i, ref, &oa);
+        rig_loop_tick_t st;
+        rig_loop_begin(&b, ref, &st);
+        for (uint32_t k = 0; k < rig_loop_substeps(&b); ++k) {
+            const int64_t f = -rig_rshift_round((int64_t)with.act.spring_q16 * b.act.x_q16, 24);
+            f_peak = f > f_peak ? f : (-f > f_peak ? -f : f_peak);
+            rig_loop_substep(&b, &st, (int32_t)f);
+        }
+        rig_loop_finish(&b, i, &st, &ob);
+        if (a.act.x_q16 != b.act.x_q16 || a.act.v_q16 != b.act.v_q16 ||
+            a.act.hyd.p_q30[0] != b.act.hyd.p_q30[0] || a.act.hyd.p_q30[1] != b.act.hyd.p_q30[1] ||
+            oa.pos_mm_q16 != ob.pos_mm_q16 || oa.valve_cmd_q30 != ob.valve_cmd_q30) {
+            fail_msg("tick %u: x %d / %d, v %d / %d, p1 %d / %d", (unsigned)i, (int)a.act.x_q16,
+                     (int)b.act.x_q16, (int)a.act.v_q16, (int)b.act.v_q16, (int)a.act.hyd.p_q30[0],
+                     (int)b.act.hyd.p_q30[0]);
+        }
+    }
+    print_message("spring as an external force: peak %.0f N, 3000 ticks bit for bit\n",
+                  (double)f_peak / 256.0);
+    assert_true(f_peak > 256 * 500); /* the spring did work: > 500 N */
+}
+
 /* ------------------------------------------------------ substeps, refusals --- */
 
 static void test_substep_rule(void **state)
@@ -539,6 +641,8 @@ int main(void)
         cmocka_unit_test(test_energy_never_increases),
         cmocka_unit_test(test_pressures_within_return_and_supply),
         cmocka_unit_test(test_load_cell),
+        cmocka_unit_test(test_external_force_balance),
+        cmocka_unit_test(test_external_force_is_the_spring),
         cmocka_unit_test(test_substep_rule),
         cmocka_unit_test(test_conversion_refusals),
         cmocka_unit_test(test_random_plants),
