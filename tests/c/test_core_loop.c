@@ -154,6 +154,45 @@ static void test_loop_split_is_the_step(void **state)
     split_equals_step(&hyd, 3000u);
 }
 
+/* The external force through the loop's substep on the linear rig: the
+ * P + feed-forward loop (linear.ini's gains, kp 0.0028 per mm, no integrator)
+ * comes to rest against a constant force F. At rest eq. 5 with the force,
+ * v_max x_s + 1000 F tau / M = 0, fixes the spool and so the valve command,
+ * u = -1000 F tau / (M v_max), and the position holds at r - u / kp. The
+ * discrete rest leaves v below what moves x by half an LSB in a substep,
+ * 0.5 / (65536 h) mm/s (0.015 mm/s), so u is within that over v_max (plus
+ * 1e-6) and x within 0.01 mm. A force lost on the way leaves u at 0. */
+static void test_loop_holds_against_external_force(void **state)
+{
+    (void)state;
+    const rig_coeffs_t c = coeffs("actuator.time_constant_ms = 5\nsensor.noise_um_rms = 0\n"
+                                  "sensor.bits = 0\n");
+    const double h = 1.0 / (c.rate_hz * (double)c.substeps);
+    static const double forces[] = { 2000.0, -3000.0 };
+    for (size_t j = 0; j < 2u; ++j) {
+        rig_loop_t loop;
+        rig_loop_init(&loop, &c);
+        rig_loop_out_t out;
+        for (uint32_t i = 0; i < 5000u; ++i) {
+            rig_loop_tick_t st;
+            rig_loop_begin(&loop, RIG_Q16_ONE, &st);
+            for (uint32_t k = 0; k < rig_loop_substeps(&loop); ++k) {
+                rig_loop_substep(&loop, &st, (int32_t)lrint(forces[j] * 256.0));
+            }
+            rig_loop_finish(&loop, i, &st, &out);
+        }
+        const double want = -1000.0 * forces[j] * 5e-3 / (50.0 * 4500.0);
+        const double u = (double)out.valve_cmd_q30 / (double)RIG_Q30_ONE;
+        print_message("external force %+.0f N on the linear rig: valve command %.6f (eq. 5: "
+                      "%.6f), position %.5f mm, velocity %.5f mm/s\n",
+                      forces[j], u, want, mm(out.true_pos_mm_q16), mm(out.vel_mm_s_q16));
+        const double v_rest = 0.5 / (65536.0 * h);
+        assert_true(fabs(mm(out.vel_mm_s_q16)) <= v_rest);
+        assert_true(fabs(u - want) <= v_rest / 4500.0 + 1e-6);
+        assert_true(fabs(mm(out.true_pos_mm_q16) - (1.0 - want / 0.0028)) < 0.01);
+    }
+}
+
 /* --------------------------------------- stability over the ranges --- */
 
 /* Every corner of the accepted ranges of the keys that shape the linear
@@ -347,6 +386,7 @@ int main(void)
         cmocka_unit_test(test_loop_tracks_slow_sine),
         cmocka_unit_test(test_loop_deterministic),
         cmocka_unit_test(test_loop_split_is_the_step),
+        cmocka_unit_test(test_loop_holds_against_external_force),
         cmocka_unit_test(test_zoh_stable_over_ranges),
         cmocka_unit_test(test_limits_layers),
         cmocka_unit_test(test_parser),
