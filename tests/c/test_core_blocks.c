@@ -401,10 +401,11 @@ static void test_specimen_force_sign(void **state)
  * 0.1) / (1 - e^(-h/tau)) (0.1 for the coefficients' own rounding, < 2^-29
  * of each term); x adds its two roundings and a share of e_v of tau (1 -
  * e^(-h/tau)) < 0.01 per substep: |e_x| <= 1.1 n after n substeps. */
-static void force_vs_eq5(double tau_ms, double f_n)
+static void force_vs_eq5(double tau_ms, double f_n, double oil_hz)
 {
-    const rig_coeffs_t c = coeffs_with("actuator.time_constant_ms", tau_ms, "actuator.end_stops",
-                                       0.0, "specimen.compression_n_s_m", 0.0, NULL);
+    const rig_coeffs_t c =
+        coeffs_with("actuator.time_constant_ms", tau_ms, "actuator.end_stops", 0.0,
+                    "specimen.compression_n_s_m", 0.0, "oil_column.frequency_hz", oil_hz, NULL);
     const int32_t u = RIG_Q30_ONE / 8;
     const double xs = 0.125, tau = tau_ms * 1e-3, mass = 50.0, vmax = 4500.0;
     const double h = 1.0 / (c.rate_hz * (double)c.substeps);
@@ -433,9 +434,10 @@ static void force_vs_eq5(double tau_ms, double f_n)
                      tau_ms, f_n, k, mm(a.v_q16), v_inf * e, mm(a.x_q16), v_inf * (t - tau * e));
         }
     }
-    print_message("external force %+g N, tau %g ms: v_inf %.3f mm/s, max |e_v| %.2f LSB (bound "
-                  "%.1f), max |e_x| %.3f of its bound\n",
-                  f_n, tau_ms, v_inf, worst_v, bound_v, worst_x);
+    print_message(
+        "external force %+g N, tau %g ms, oil %g Hz: v_inf %.3f mm/s, max |e_v| %.2f LSB (bound "
+        "%.1f), max |e_x| %.3f of its bound\n",
+        f_n, tau_ms, oil_hz, v_inf, worst_v, bound_v, worst_x);
     /* the force's share of v is far above the bound: a force lost or of the
      * wrong sign fails above */
     assert_true(fabs(1000.0 * f_n * tau / mass) * -expm1(-(double)n * h / tau) * 65536.0 >
@@ -445,10 +447,13 @@ static void force_vs_eq5(double tau_ms, double f_n)
 static void test_actuator_external_force(void **state)
 {
     (void)state;
-    force_vs_eq5(0.3, 2000.0);  /* the default plant: 12 mm/s from 2 kN */
-    force_vs_eq5(5.0, 2000.0);  /* 200 mm/s, over several substeps */
-    force_vs_eq5(5.0, -3000.0); /* against the motion: 562.5 - 300 mm/s */
-    force_vs_eq5(20.0, 500.0);  /* tau > h by 40 */
+    force_vs_eq5(0.3, 2000.0, 0.0);  /* the default plant: 12 mm/s from 2 kN */
+    force_vs_eq5(5.0, 2000.0, 0.0);  /* 200 mm/s, over several substeps */
+    force_vs_eq5(5.0, -3000.0, 0.0); /* against the motion: 562.5 - 300 mm/s */
+    force_vs_eq5(20.0, 500.0, 0.0);  /* tau > h by 40 */
+    /* with the oil column the piston's v and x take the force the same way
+     * (the oil-column shortcut, rig_actuator.h) */
+    force_vs_eq5(5.0, 2000.0, 300.0);
 }
 
 /* ----------------------------------------------------------- sensor --- */
