@@ -8,7 +8,7 @@ set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_hydraulic.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_sensor.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_limits.c
     ${CMAKE_SOURCE_DIR}/firmware/core/rig_loop.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_busload.c
-    ${CMAKE_SOURCE_DIR}/firmware/core/rig_specimen.c
+    ${CMAKE_SOURCE_DIR}/firmware/core/rig_specimen.c ${CMAKE_SOURCE_DIR}/firmware/core/rig_axes.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_params.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_zoh.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_hyd_phys.c
@@ -17,7 +17,7 @@ set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_capacity.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_coeffs_print.c)
 set(RIG_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-foreach(t test_core_blocks test_core_loop test_golden test_hydraulic test_specimen)
+foreach(t test_core_blocks test_core_loop test_golden test_hydraulic test_specimen test_axes)
   foreach(variant "" "_asan_ubsan")
     add_executable(${t}${variant} ${CMAKE_CURRENT_LIST_DIR}/${t}.c)
     target_compile_options(${t}${variant} PRIVATE ${ILCRIG_C_WARNINGS})
