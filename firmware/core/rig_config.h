@@ -38,6 +38,12 @@
 #define RIG_HARD_VALVE_CMD_Q30 (1L << 30)
 #endif
 
+/* Most coupled axes (actuators) one target runs (plant file `axes`, issue
+ * 18's four-poster). A board with room for one drive buffer sets it to 1. */
+#ifndef RIG_MAX_AXES
+#define RIG_MAX_AXES 4
+#endif
+
 /* Assertion on programming errors (never on data). Defaults to assert();
  * a board may map it to a breakpoint or to nothing. */
 #ifndef RIG_ASSERT
