@@ -7,6 +7,19 @@
  * ignored. A missing key takes its default. An unknown key, a repeated key, a
  * bad number or an out-of-range value is an error whose message names the
  * key and the line ("plant.ini:12: controller.kp: ..."); callers exit 2.
+ *
+ * Axes (issue 18): `axes` (1..RIG_MAX_AXES) is the number of coupled axes. A
+ * key flagged RIG_PF_AXIS may also be given as `axisN.<key>` (N = 1..axes,
+ * written without leading zeros): the value of axis N alone, over the shared
+ * `<key>` (or its default) that every other axis keeps. It passes the same
+ * checks as the shared key and its errors name the key as written
+ * ("plant.ini:7: axis2.controller.kp: ..."); `axisN.` on a key without the
+ * flag is "not a per-axis key", an N outside 1..axes is "the plant has 2
+ * axes". `axes` may follow the axisN lines: the axis numbers are checked once
+ * the whole text is parsed. rig_params_axis_view() gives one axis as a flat
+ * rig_params_t, which the single-axis conversion (rig_params_to_coeffs) takes
+ * unchanged; a "0 = the plant's own" key (limits.stroke_mm) then refers to
+ * that axis's own value.
  */
 #ifndef RIG_PARAMS_H
 #define RIG_PARAMS_H
@@ -20,6 +33,7 @@
 /* flags of a table entry */
 #define RIG_PF_INT      1u /* value must be an integer */
 #define RIG_PF_ZERO_OFF 2u /* 0 is accepted besides [min, max]: "off" / "same as the plant" */
+#define RIG_PF_AXIS     4u /* may also be given as axisN.<key>: axis N's own value */
 
 /* The hydraulic actuator's substep rule, h w_oil,max <= RIG_HYD_H_OMEGA
  * (rig_coeffs.c; why this value: docs/plant-physics.md), and its text for the
@@ -37,54 +51,55 @@
 #define RIG_PARAM_LIST(X) \
     X(RATE_HZ, "rate_hz", "Hz", 1000, RIG_RATE_HZ_MIN, RIG_RATE_HZ_MAX, RIG_PF_INT, "control and sample tick") \
     X(SUBSTEPS, "model_substeps", "-", 2, 1, 16, RIG_PF_INT, "plant integration steps per tick; the hydraulic actuator takes at least enough for h <= " RIG_PP_XSTR(RIG_HYD_H_OMEGA) " / w_oil,max") \
-    X(KP, "controller.kp", "1/mm", 0.0028, 0, RIG_PP_NANO(RIG_KP_N_MAX), 0u, "proportional gain, valve command per mm") \
-    X(KI, "controller.ki", "1/(mm*s)", 0, 0, RIG_PP_NANO(RIG_KI_N_MAX), 0u, "integral gain, valve command per mm*s") \
-    X(KD, "controller.kd", "1/(mm/s)", 0, 0, RIG_PP_NANO(RIG_KD_N_MAX), 0u, "derivative gain on the measurement, valve command per mm/s") \
-    X(KFF, "controller.kff", "-", 0.57, 0, RIG_PP_NANO(RIG_KFF_N_MAX), 0u, "velocity feed-forward, fraction of the ideal 1/max_velocity") \
-    X(DFILT_HZ, "controller.derivative_filter_hz", "Hz", 100, 1, 2000, 0u, "corner of the first-order filter of the derivative") \
-    X(OUT_LIMIT, "controller.output_limit", "-", 1, 0.01, 1, 0u, "valve command clamp, fraction of full command") \
-    X(VALVE_HZ, "valve.natural_frequency_hz", "Hz", 97, 10, 1000, 0u, "servo-valve natural frequency (eq. 2-3)") \
-    X(VALVE_ZETA, "valve.damping", "-", 0.3, 0.05, 2, 0u, "servo-valve damping ratio") \
-    X(SPOOL_LIMIT, "valve.spool_limit", "-", 1.2, 0.1, 1.5, 0u, "normalised spool travel at the stiffness jump (eq. 4)") \
-    X(RATED_FLOW, "valve.rated_flow_l_min", "L/min", 0, 1, 1000, RIG_PF_ZERO_OFF, "hydraulic actuator: rated flow at full command and valve.rated_drop_bar (orifice law, chambers, friction); 0 = the paper's linear actuator") \
-    X(RATED_DROP, "valve.rated_drop_bar", "bar", 70, 5, 350, 0u, "valve pressure drop (both lands) of the rated flow (Moog G761: 70)") \
-    X(LAP, "valve.lap", "-", 0, -0.2, 0.2, 0u, "land overlap (> 0) or underlap (< 0), fraction of the spool travel at full command") \
-    X(LAMINAR, "valve.laminar_bar", "bar", 1, 0.05, 20, 0u, "pressure drop per land below which the flow is laminar (regularises the square root)") \
-    X(SUPPLY, "hydraulics.supply_bar", "bar", 207, 20, 400, 0u, "supply pressure") \
-    X(RETURN, "hydraulics.return_bar", "bar", 0, 0, 50, 0u, "return pressure (below supply - 10 bar)") \
-    X(BULK, "hydraulics.bulk_modulus_mpa", "MPa", 1400, 100, 2500, 0u, "effective bulk modulus of the oil (with entrained air and hose compliance)") \
-    X(VMAX, "actuator.max_velocity_mm_s", "mm/s", 4500, 100, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF, "steady velocity at full spool (MTS-850: 4500); hydraulic actuator: the no-load velocity controller.kff refers to, 0 = the orifice law's") \
-    X(TAU_MS, "actuator.time_constant_ms", "ms", 0.3, 0.05, 100, 0u, "M/k_d of eq. 5 (linear actuator only)") \
-    X(STROKE, "actuator.stroke_mm", "mm", 250, 1, RIG_HARD_STROKE_MM, 0u, "total stroke, end stops at +-stroke/2") \
-    X(END_STOPS, "actuator.end_stops", "0/1", 1, 0, 1, RIG_PF_INT, "hard end stops on (1) or off (0)") \
-    X(MASS_KG, "actuator.moving_mass_kg", "kg", 50, 1, 10000, 0u, "moving mass M (specimen force, oil column)") \
-    X(BORE, "actuator.bore_mm", "mm", 40, 5, 500, 0u, "piston (bore) diameter") \
-    X(ROD, "actuator.rod_mm", "mm", 32, 0, 490, 0u, "rod diameter on the chamber-2 side: A2 = pi/4 (bore^2 - rod^2)") \
-    X(AREA_RATIO, "actuator.area_ratio", "-", 1, 0.1, 1, 0u, "A2/A1: 1 = double-rod; 1 - (rod/bore)^2 = single-rod (chamber 1 the full bore)") \
-    X(HOSE_CM3, "actuator.hose_volume_cm3", "cm^3", 30, 1, 10000, 0u, "hose, manifold and dead volume of each chamber (its oil at the end of stroke)") \
-    X(LEAKAGE, "actuator.leakage_l_min_bar", "L/(min*bar)", 0, 0, 1, 0u, "internal leakage across the piston per bar of chamber pressure difference") \
-    X(FRIC_C, "friction.coulomb_n", "N", 0, 0, 20000, 0u, "Coulomb (sliding) seal friction; 0 with breakaway 0 = no friction") \
-    X(FRIC_S, "friction.breakaway_n", "N", 0, 0, 20000, 0u, "break-away (static) friction, >= coulomb; 0 = coulomb (no Stribeck dip)") \
-    X(FRIC_VS, "friction.stribeck_mm_s", "mm/s", 10, 0.1, 1000, 0u, "Stribeck velocity: break-away falls to Coulomb as 1/(1 + (v/v_s)^2)") \
-    X(FRIC_VISC, "friction.viscous_n_s_m", "N*s/m", 0, 0, 100000, 0u, "viscous friction") \
-    X(FRIC_BAND, "friction.smoothing_mm_s", "mm/s", 1, 0.01, 100, 0u, "friction ramps through zero over +-this velocity (smoothed Coulomb)") \
-    X(OIL_HZ, "oil_column.frequency_hz", "Hz", 0, 20, 2000, RIG_PF_ZERO_OFF, "oil-column resonance; 0 = rigid (the paper's model); linear actuator only") \
-    X(OIL_ZETA, "oil_column.damping", "-", 0.1, 0.01, 2, 0u, "oil-column damping ratio") \
-    X(SPEC_COMP, "specimen.compression_n_s_m", "N*s/m", 0, 0, 100000, 0u, "specimen damping in compression (v > 0); 0 with rebound 0 = no specimen") \
-    X(SPEC_REB, "specimen.rebound_n_s_m", "N*s/m", 0, 0, 100000, 0u, "specimen damping in rebound (v < 0)") \
-    X(SPEC_KNEE, "specimen.blowoff_mm_s", "mm/s", 0, 10, 10000, RIG_PF_ZERO_OFF, "blow-off knee velocity; 0 = no knee") \
-    X(SPEC_RATIO, "specimen.blowoff_ratio", "-", 0.3, 0, 1, 0u, "damping slope above the knee / below it") \
-    X(SPEC_SPRING, "specimen.spring_n_mm", "N/mm", 0, 0, 10000, 0u, "specimen spring rate, force -k x about mid-stroke (hydraulic actuator)") \
-    X(SENSOR_BITS, "sensor.bits", "-", 16, 8, 24, RIG_PF_INT | RIG_PF_ZERO_OFF, "LVDT quantisation over the full stroke; 0 = off") \
-    X(SENSOR_NOISE, "sensor.noise_um_rms", "um", 1, 0, 1000, 0u, "LVDT white noise rms") \
-    X(SENSOR_SEED, "sensor.seed", "-", 0, 0, 4294967295.0, RIG_PF_INT, "seed of the deterministic noise") \
-    X(LC_CAP, "load_cell.capacity_kn", "kN", 0, 1, 100, RIG_PF_ZERO_OFF, "load cell in series with the specimen, its reading saturates at +-capacity; 0 = none") \
-    X(LC_RES, "load_cell.resolution_n", "N", 5, 0, 1000, 0u, "load cell quantisation step; 0 = none (RIG_FORCE carries 4 N steps)") \
-    X(LC_NOISE, "load_cell.noise_n_rms", "N", 0, 0, 1000, 0u, "load cell white noise rms") \
-    X(LC_SEED, "load_cell.seed", "-", 1, 0, 4294967295.0, RIG_PF_INT, "seed of the load cell's deterministic noise") \
-    X(LIM_STROKE, "limits.stroke_mm", "mm", 0, RIG_LIMIT_STROKE_MM_MIN, RIG_HARD_STROKE_MM, RIG_PF_ZERO_OFF, "software stroke limit (total); 0 = actuator.stroke_mm") \
-    X(LIM_VEL, "limits.velocity_mm_s", "mm/s", 0, RIG_LIMIT_VELOCITY_MM_S_MIN, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF, "software limit on drive steps; 0 = 2 x actuator.max_velocity_mm_s (within the hard limit)") \
-    X(LIM_ACC, "limits.acceleration_mm_s2", "mm/s^2", 10000000, RIG_LIMIT_ACCEL_MM_S2_MIN, RIG_HARD_ACCEL_MM_S2, 0u, "software acceleration limit") \
+    X(AXES, "axes", "-", 1, 1, RIG_MAX_AXES, RIG_PF_INT, "coupled axes (actuators) of the plant; a key marked per axis may be given as axisN.<key> for axis N alone") \
+    X(KP, "controller.kp", "1/mm", 0.0028, 0, RIG_PP_NANO(RIG_KP_N_MAX), RIG_PF_AXIS, "proportional gain, valve command per mm") \
+    X(KI, "controller.ki", "1/(mm*s)", 0, 0, RIG_PP_NANO(RIG_KI_N_MAX), RIG_PF_AXIS, "integral gain, valve command per mm*s") \
+    X(KD, "controller.kd", "1/(mm/s)", 0, 0, RIG_PP_NANO(RIG_KD_N_MAX), RIG_PF_AXIS, "derivative gain on the measurement, valve command per mm/s") \
+    X(KFF, "controller.kff", "-", 0.57, 0, RIG_PP_NANO(RIG_KFF_N_MAX), RIG_PF_AXIS, "velocity feed-forward, fraction of the ideal 1/max_velocity") \
+    X(DFILT_HZ, "controller.derivative_filter_hz", "Hz", 100, 1, 2000, RIG_PF_AXIS, "corner of the first-order filter of the derivative") \
+    X(OUT_LIMIT, "controller.output_limit", "-", 1, 0.01, 1, RIG_PF_AXIS, "valve command clamp, fraction of full command") \
+    X(VALVE_HZ, "valve.natural_frequency_hz", "Hz", 97, 10, 1000, RIG_PF_AXIS, "servo-valve natural frequency (eq. 2-3)") \
+    X(VALVE_ZETA, "valve.damping", "-", 0.3, 0.05, 2, RIG_PF_AXIS, "servo-valve damping ratio") \
+    X(SPOOL_LIMIT, "valve.spool_limit", "-", 1.2, 0.1, 1.5, RIG_PF_AXIS, "normalised spool travel at the stiffness jump (eq. 4)") \
+    X(RATED_FLOW, "valve.rated_flow_l_min", "L/min", 0, 1, 1000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "hydraulic actuator: rated flow at full command and valve.rated_drop_bar (orifice law, chambers, friction); 0 = the paper's linear actuator") \
+    X(RATED_DROP, "valve.rated_drop_bar", "bar", 70, 5, 350, RIG_PF_AXIS, "valve pressure drop (both lands) of the rated flow (Moog G761: 70)") \
+    X(LAP, "valve.lap", "-", 0, -0.2, 0.2, RIG_PF_AXIS, "land overlap (> 0) or underlap (< 0), fraction of the spool travel at full command") \
+    X(LAMINAR, "valve.laminar_bar", "bar", 1, 0.05, 20, RIG_PF_AXIS, "pressure drop per land below which the flow is laminar (regularises the square root)") \
+    X(SUPPLY, "hydraulics.supply_bar", "bar", 207, 20, 400, RIG_PF_AXIS, "supply pressure") \
+    X(RETURN, "hydraulics.return_bar", "bar", 0, 0, 50, RIG_PF_AXIS, "return pressure (below supply - 10 bar)") \
+    X(BULK, "hydraulics.bulk_modulus_mpa", "MPa", 1400, 100, 2500, RIG_PF_AXIS, "effective bulk modulus of the oil (with entrained air and hose compliance)") \
+    X(VMAX, "actuator.max_velocity_mm_s", "mm/s", 4500, 100, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "steady velocity at full spool (MTS-850: 4500); hydraulic actuator: the no-load velocity controller.kff refers to, 0 = the orifice law's") \
+    X(TAU_MS, "actuator.time_constant_ms", "ms", 0.3, 0.05, 100, RIG_PF_AXIS, "M/k_d of eq. 5 (linear actuator only)") \
+    X(STROKE, "actuator.stroke_mm", "mm", 250, 1, RIG_HARD_STROKE_MM, RIG_PF_AXIS, "total stroke, end stops at +-stroke/2") \
+    X(END_STOPS, "actuator.end_stops", "0/1", 1, 0, 1, RIG_PF_INT | RIG_PF_AXIS, "hard end stops on (1) or off (0)") \
+    X(MASS_KG, "actuator.moving_mass_kg", "kg", 50, 1, 10000, RIG_PF_AXIS, "moving mass M (specimen force, oil column)") \
+    X(BORE, "actuator.bore_mm", "mm", 40, 5, 500, RIG_PF_AXIS, "piston (bore) diameter") \
+    X(ROD, "actuator.rod_mm", "mm", 32, 0, 490, RIG_PF_AXIS, "rod diameter on the chamber-2 side: A2 = pi/4 (bore^2 - rod^2)") \
+    X(AREA_RATIO, "actuator.area_ratio", "-", 1, 0.1, 1, RIG_PF_AXIS, "A2/A1: 1 = double-rod; 1 - (rod/bore)^2 = single-rod (chamber 1 the full bore)") \
+    X(HOSE_CM3, "actuator.hose_volume_cm3", "cm^3", 30, 1, 10000, RIG_PF_AXIS, "hose, manifold and dead volume of each chamber (its oil at the end of stroke)") \
+    X(LEAKAGE, "actuator.leakage_l_min_bar", "L/(min*bar)", 0, 0, 1, RIG_PF_AXIS, "internal leakage across the piston per bar of chamber pressure difference") \
+    X(FRIC_C, "friction.coulomb_n", "N", 0, 0, 20000, RIG_PF_AXIS, "Coulomb (sliding) seal friction; 0 with breakaway 0 = no friction") \
+    X(FRIC_S, "friction.breakaway_n", "N", 0, 0, 20000, RIG_PF_AXIS, "break-away (static) friction, >= coulomb; 0 = coulomb (no Stribeck dip)") \
+    X(FRIC_VS, "friction.stribeck_mm_s", "mm/s", 10, 0.1, 1000, RIG_PF_AXIS, "Stribeck velocity: break-away falls to Coulomb as 1/(1 + (v/v_s)^2)") \
+    X(FRIC_VISC, "friction.viscous_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "viscous friction") \
+    X(FRIC_BAND, "friction.smoothing_mm_s", "mm/s", 1, 0.01, 100, RIG_PF_AXIS, "friction ramps through zero over +-this velocity (smoothed Coulomb)") \
+    X(OIL_HZ, "oil_column.frequency_hz", "Hz", 0, 20, 2000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "oil-column resonance; 0 = rigid (the paper's model); linear actuator only") \
+    X(OIL_ZETA, "oil_column.damping", "-", 0.1, 0.01, 2, RIG_PF_AXIS, "oil-column damping ratio") \
+    X(SPEC_COMP, "specimen.compression_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in compression (v > 0); 0 with rebound 0 = no specimen") \
+    X(SPEC_REB, "specimen.rebound_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in rebound (v < 0)") \
+    X(SPEC_KNEE, "specimen.blowoff_mm_s", "mm/s", 0, 10, 10000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "blow-off knee velocity; 0 = no knee") \
+    X(SPEC_RATIO, "specimen.blowoff_ratio", "-", 0.3, 0, 1, RIG_PF_AXIS, "damping slope above the knee / below it") \
+    X(SPEC_SPRING, "specimen.spring_n_mm", "N/mm", 0, 0, 10000, RIG_PF_AXIS, "specimen spring rate, force -k x about mid-stroke (hydraulic actuator)") \
+    X(SENSOR_BITS, "sensor.bits", "-", 16, 8, 24, RIG_PF_INT | RIG_PF_ZERO_OFF | RIG_PF_AXIS, "LVDT quantisation over the full stroke; 0 = off") \
+    X(SENSOR_NOISE, "sensor.noise_um_rms", "um", 1, 0, 1000, RIG_PF_AXIS, "LVDT white noise rms") \
+    X(SENSOR_SEED, "sensor.seed", "-", 0, 0, 4294967295.0, RIG_PF_INT | RIG_PF_AXIS, "seed of the deterministic noise") \
+    X(LC_CAP, "load_cell.capacity_kn", "kN", 0, 1, 100, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "load cell in series with the specimen, its reading saturates at +-capacity; 0 = none") \
+    X(LC_RES, "load_cell.resolution_n", "N", 5, 0, 1000, RIG_PF_AXIS, "load cell quantisation step; 0 = none (RIG_FORCE carries 4 N steps)") \
+    X(LC_NOISE, "load_cell.noise_n_rms", "N", 0, 0, 1000, RIG_PF_AXIS, "load cell white noise rms") \
+    X(LC_SEED, "load_cell.seed", "-", 1, 0, 4294967295.0, RIG_PF_INT | RIG_PF_AXIS, "seed of the load cell's deterministic noise") \
+    X(LIM_STROKE, "limits.stroke_mm", "mm", 0, RIG_LIMIT_STROKE_MM_MIN, RIG_HARD_STROKE_MM, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "software stroke limit (total); 0 = actuator.stroke_mm") \
+    X(LIM_VEL, "limits.velocity_mm_s", "mm/s", 0, RIG_LIMIT_VELOCITY_MM_S_MIN, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "software limit on drive steps; 0 = 2 x actuator.max_velocity_mm_s (within the hard limit)") \
+    X(LIM_ACC, "limits.acceleration_mm_s2", "mm/s^2", 10000000, RIG_LIMIT_ACCEL_MM_S2_MIN, RIG_HARD_ACCEL_MM_S2, RIG_PF_AXIS, "software acceleration limit") \
     X(HEARTBEAT_MS, "target.heartbeat_timeout_ms", "ms", 100, RIG_HEARTBEAT_TIMEOUT_MS_MIN, RIG_HEARTBEAT_TIMEOUT_MS_MAX, RIG_PF_INT, "host silence that triggers the safe ramp") \
     X(BUS_BITRATE, "target.bus_bitrate", "bit/s", 0, RIG_BUSLOAD_BITRATE_MIN, RIG_BUSLOAD_BITRATE_MAX, RIG_PF_INT | RIG_PF_ZERO_OFF, "CAN bit rate of the target's bus: a rate or stream whose worst-case bus load is above " RIG_PP_XSTR(RIG_BUSLOAD_MAX_PERCENT) " % of it is refused; 0 = not checked")
 /* clang-format on */
@@ -105,11 +120,16 @@ typedef struct rig_param_def {
 
 extern const rig_param_def_t rig_param_table[RIG_P_COUNT];
 
-/* Values of every key, and the line each came from (0: the default). */
+/* Values of every key, and the line each came from (0: the default); and
+ * the axisN.<key> overrides, axis N at index N - 1 (ax_set 0: none, the
+ * shared value holds). */
 typedef struct rig_params {
     double v[RIG_P_COUNT];
     unsigned line[RIG_P_COUNT];
     const char *source; /* file name used in messages */
+    double ax[RIG_MAX_AXES][RIG_P_COUNT];
+    unsigned ax_line[RIG_MAX_AXES][RIG_P_COUNT];
+    unsigned char ax_set[RIG_MAX_AXES][RIG_P_COUNT];
 } rig_params_t;
 
 /* Error text buffer size that always suffices. */
@@ -124,8 +144,15 @@ int rig_params_find(const char *key);
 int rig_params_check(rig_param_id_t id, double value, char *err, size_t errlen);
 
 /* Parses plant-file text (NUL-terminated) on top of the current values. 0 or
- * -1 with a message "<source>:<line>: <key>: <problem>". */
+ * -1 with a message "<source>:<line>: <key>: <problem>". After the text, every
+ * override's axis is checked against `axes`. */
 int rig_params_parse(rig_params_t *p, const char *text, char *err, size_t errlen);
+
+/* Axis `axis` (1..RIG_MAX_AXES) as flat parameters: p's shared values with
+ * that axis's overrides in their place (line: the override's line), and no
+ * overrides left. Without any override in p, *out is a copy of *p. out may
+ * be p. */
+void rig_params_axis_view(const rig_params_t *p, unsigned axis, rig_params_t *out);
 
 /* Defaults, then the file at `path`. 0 or -1 with a message. */
 int rig_params_load(rig_params_t *p, const char *path, char *err, size_t errlen);
