@@ -13,7 +13,8 @@ set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_hyd_phys.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_coeffs.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_capacity.c
-    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_coeffs_print.c)
+    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_coeffs_print.c
+    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_single_axis.c)
 set(RIG_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 foreach(t test_core_blocks test_core_loop test_golden test_hydraulic test_params)
   foreach(variant "" "_asan_ubsan")

@@ -1,6 +1,7 @@
 /* CMocka tests of the plant file's per-axis keys (rig_params.h): `axes`,
  * `axisN.<key>` overrides, their errors (exact text, file and line), the
- * axis view that the single-axis conversion takes unchanged. */
+ * axis view that the single-axis conversion takes unchanged, and the
+ * single-axis programs' helper (rig_single_axis.h). */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -11,6 +12,7 @@
 #include <cmocka.h>
 
 #include "rig_coeffs.h"
+#include "rig_single_axis.h"
 
 static const char *const k_plants[] = { ILCRIG_SOURCE_DIR "/hil/plants/linear.ini",
                                         ILCRIG_SOURCE_DIR "/hil/plants/linear-damper.ini",
@@ -265,7 +267,45 @@ static void test_view_without_overrides_is_the_params(void **state)
         coeffs_of(&p, &a);
         coeffs_of(&v, &b);
         assert_memory_equal(&a, &b, sizeof a);
+        /* the single-axis programs' conversion is the same */
+        memset(&b, 0x5a, sizeof b);
+        assert_int_equal(rig_single_axis_coeffs(&p, &b, err, sizeof err), 0);
+        assert_memory_equal(&a, &b, sizeof a);
     }
+}
+
+static void test_single_axis_programs(void **state)
+{
+    (void)state;
+    static rig_params_t p, q;
+    rig_coeffs_t a, b;
+    char err[RIG_PARAMS_ERR_LEN] = "";
+    /* axis1.<key> is the shared key for the one axis, bit for bit */
+    parse_ok(&p, "rate_hz = 2000\naxis1.controller.kp = 0.004\naxis1.limits.stroke_mm = 90\n");
+    parse_ok(&q, "rate_hz = 2000\ncontroller.kp = 0.004\nlimits.stroke_mm = 90\n");
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), 0);
+    assert_int_equal(rig_single_axis_coeffs(&q, &b, err, sizeof err), 0);
+    assert_memory_equal(&a, &b, sizeof a);
+    assert_true(a.gains.kp_n == 4000000);
+    /* and differs from the default */
+    parse_ok(&q, "rate_hz = 2000\n");
+    assert_int_equal(rig_single_axis_coeffs(&q, &b, err, sizeof err), 0);
+    assert_true(b.gains.kp_n != a.gains.kp_n);
+    /* a conversion error names the override's line */
+    parse_ok(&p, "axis1.friction.coulomb_n = 10\n");
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
+    assert_non_null(strstr(err, "plant.ini:1: friction.coulomb_n: only the hydraulic actuator"));
+    /* more than one axis: refused, naming the line of `axes` */
+    parse_ok(&p, "rate_hz = 1000\n\naxes = 4\naxis4.controller.kp = 0.001\n");
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
+    assert_string_equal(err, "plant.ini:3: axes: 4 axes are parsed, but this build runs one axis "
+                             "(the multi-axis target is not built yet)");
+    parse_ok(&p, "axes = 2\n");
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
+    assert_string_equal(err, "plant.ini:1: axes: 2 axes are parsed, but this build runs one axis "
+                             "(the multi-axis target is not built yet)");
 }
 
 int main(void)
@@ -276,6 +316,7 @@ int main(void)
         cmocka_unit_test(test_axes_may_follow_the_axis_lines),
         cmocka_unit_test(test_axis_key_errors),
         cmocka_unit_test(test_view_without_overrides_is_the_params),
+        cmocka_unit_test(test_single_axis_programs),
     };
     return cmocka_run_group_tests_name("plant parameters per axis", tests, NULL, NULL);
 }

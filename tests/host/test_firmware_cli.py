@@ -6,6 +6,7 @@ No bus is needed: every case here fails (or finishes) before a CAN socket is
 opened."""
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 from pathlib import Path
@@ -104,6 +105,79 @@ def test_a_bus_that_cannot_carry_the_rate_is_refused(prog, rate, bitrate, ok, tm
             f"{prog}: {plant}:3: target.bus_bitrate: the worst-case bus load at {rate} Hz, "
             f"{135 * rate + 19950} bit/s, is above 60 % of {bitrate} bit/s "
             "(can_dbc/PROTOCOL.md, Bus load)"), p.stderr
+
+
+# 0.4 s of a 5 Hz, 5 mm sine at 1 kHz (the default rate)
+SINE = "time_s,drive_mm\n" + "".join(
+    f"{i / 1000!r},{5 * math.sin(2 * math.pi * 5 * i / 1000):.6f}\n" for i in range(400))
+
+
+def rigsim(plant: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(ROOT / "build" / "rigsim"), "--plant", str(plant), *args],
+                          check=False, capture_output=True, text=True, input=SINE, timeout=30)
+
+
+def test_axis1_keys_are_the_shared_keys_of_the_one_axis(tmp_path):
+    """With one axis, axis1.<key> gives rigsim's output and coefficients bit for bit
+    as the shared <key> does (and not the default's); rigtarget takes the plant and
+    goes on to its CAN socket."""
+    texts = {"axis1": "axis1.controller.kp = 0.004\naxis1.limits.stroke_mm = 90\n",
+             "shared": "controller.kp = 0.004\nlimits.stroke_mm = 90\n",
+             "default": "# nothing\n"}
+    out = {}
+    for name, text in texts.items():
+        plant = tmp_path / f"{name}.ini"
+        plant.write_text(text)
+        played, dumped = rigsim(plant), rigsim(plant, "--dump-coefficients")
+        assert played.returncode == 0 and dumped.returncode == 0, played.stderr + dumped.stderr
+        out[name] = (played.stdout, dumped.stdout)
+    assert out["axis1"] == out["shared"]
+    assert out["axis1"][0] != out["default"][0] and out["axis1"][1] != out["default"][1]
+    assert len(out["axis1"][0].splitlines()) == 401
+    p = run("rigtarget", "--plant", str(tmp_path / "axis1.ini"), "--channel", "nonexistent-can9")
+    assert p.returncode == 1, p.stderr
+    assert "axis" not in p.stderr and "nonexistent-can9" in p.stderr, p.stderr
+
+
+ONE_AXIS = "axes are parsed, but this build runs one axis (the multi-axis target is not built yet)"
+
+
+@pytest.mark.parametrize("prog", ["rigtarget", "rigsim"])
+@pytest.mark.parametrize("text, message", [
+    ("axes = 2\n", f"1: axes: 2 {ONE_AXIS}"),
+    ("rate_hz = 1000\n\naxes = 4\naxis4.controller.kp = 0.001\n", f"3: axes: 4 {ONE_AXIS}"),
+    ("axes = 5\n", "1: axes: 5 out of range [1, 4]"),
+    ("axes = 0\n", "1: axes: 0 out of range [1, 4]"),
+    ("axes = 1.5\n", "1: axes: 1.5 is not an integer"),
+    ("axes = 2\n# the rear\naxis3.controller.kp = 0.003\n",
+     "3: axis3.controller.kp: the plant has 2 axes"),
+    ("axis3.controller.kp = 0.003\naxes = 2\n", "1: axis3.controller.kp: the plant has 2 axes"),
+    ("axis2.controller.kp = 0.003\n", "1: axis2.controller.kp: the plant has 1 axis"),
+    ("axes = 4\naxis0.valve.damping = 0.5\n", "2: axis0.valve.damping: the plant has 4 axes"),
+    ("axes = 4\naxis5.valve.damping = 0.5\n", "2: axis5.valve.damping: the plant has 4 axes"),
+    ("axis1.rate_hz = 500\n", "1: axis1.rate_hz: not a per-axis key"),
+    ("axis1.target.heartbeat_timeout_ms = 50\n",
+     "1: axis1.target.heartbeat_timeout_ms: not a per-axis key"),
+    ("\naxis1.controller.kq = 1\n", "2: axis1.controller.kq: unknown key"),
+    ("axis1.valve.damping = 0.3x\n", "1: axis1.valve.damping: bad number `0.3x`"),
+    ("axis1.controller.kp = 3\n", "1: axis1.controller.kp: 3 out of range [0, 2]"),
+    ("axis1.sensor.bits = 4\n", "1: axis1.sensor.bits: 4 out of range [8, 24] (or 0)"),
+    ("axis1.controller.kp = 0.1\ncontroller.kp = 0.1\naxis1.controller.kp = 0.2\n",
+     "3: axis1.controller.kp: repeated (first set on line 1)"),
+])
+def test_plant_file_axis_errors(prog, text, message, tmp_path):
+    """`axes` and the axisN.<key> lines: one line naming the file, line and key as
+    written, exit 2, from rigsim and rigtarget alike; axes > 1 is refused by these
+    single-axis programs, at the line of `axes`."""
+    plant = tmp_path / "plant.ini"
+    plant.write_text(text)
+    if prog == "rigtarget":
+        p = run(prog, "--plant", str(plant), "--channel", "nonexistent-can9")
+    else:
+        p = rigsim(plant)
+    assert p.returncode == 2, p.stderr
+    assert p.stdout == ""
+    assert p.stderr == f"{prog}: {plant}:{message}\n"
 
 
 def header_comment(prog: str) -> str:

@@ -6,7 +6,8 @@
  *   rigsim --list-params
  *   rigsim --help
  *
- * --plant: the plant file (without it, every key takes its default);
+ * --plant: the plant file (without it, every key takes its default; one axis:
+ * `axes` > 1 is refused, axis1.<key> applies, rig_single_axis.h);
  * --rate: overrides rate_hz. drive.csv: header `time_s,<name>_mm`, then one
  * row per tick at rate_hz (times on the grid t0 + i/rate; the full format is
  * in rig_drive_csv.h, the same as ilcrig's reader). response.csv:
@@ -37,6 +38,7 @@
 #include "rig_cli.h"
 #include "rig_coeffs.h"
 #include "rig_drive_csv.h"
+#include "rig_single_axis.h"
 
 static void usage(void)
 {
@@ -144,7 +146,7 @@ int main(int argc, char **argv)
     if (rate != 0) {
         params.v[RIG_P_RATE_HZ] = (double)rate;
     }
-    if (rig_params_to_coeffs(&params, &coeffs, err, sizeof err) != 0) {
+    if (rig_single_axis_coeffs(&params, &coeffs, err, sizeof err) != 0) {
         return die("%s", err);
     }
     if (dump) {

@@ -16,7 +16,8 @@
  *
  * Exit: 0 after SIGINT/SIGTERM (safe ramp done) and after --help; 2 on usage
  * or plant-file errors (one line naming the option or the file, line and
- * key); 1 when the CAN channel cannot be opened, or on a bus read error other
+ * key; a plant file of `axes` > 1 too: this target runs one axis, with its
+ * axis1.<key> values, rig_single_axis.h); 1 when the CAN channel cannot be opened, or on a bus read error other
  * than EAGAIN/EINTR (the target first ramps to a hold, as on SIGTERM).
  */
 #include <errno.h>
@@ -32,6 +33,7 @@
 #include "rig_cli.h"
 #include "rig_coeffs.h"
 #include "rig_rt.h"
+#include "rig_single_axis.h"
 #include "rig_socketcan.h"
 #include "rig_target.h"
 
@@ -126,7 +128,7 @@ static int port_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
     char err[RIG_PARAMS_ERR_LEN];
     q.v[RIG_P_RATE_HZ] = (double)rate_hz;
     if ((rig_params_check(RIG_P_RATE_HZ, q.v[RIG_P_RATE_HZ], err, sizeof err) != 0) ||
-        (rig_params_to_coeffs(&q, coeffs, err, sizeof err) != 0)) {
+        (rig_single_axis_coeffs(&q, coeffs, err, sizeof err) != 0)) {
         fprintf(stderr, "rigtarget: RATE_HZ %lu refused: %s\n", (unsigned long)rate_hz, err);
         return -1;
     }
@@ -329,7 +331,7 @@ int main(int argc, char **argv)
     if (rate != 0) {
         port.params.v[RIG_P_RATE_HZ] = (double)rate;
     }
-    if (rig_params_to_coeffs(&port.params, &coeffs, err, sizeof err) != 0) {
+    if (rig_single_axis_coeffs(&port.params, &coeffs, err, sizeof err) != 0) {
         fprintf(stderr, "rigtarget: %s\n", err);
         return 2;
     }

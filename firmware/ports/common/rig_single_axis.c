@@ -1,0 +1,17 @@
+/* rig_single_axis.c - see rig_single_axis.h. */
+#include "rig_single_axis.h"
+
+int rig_single_axis_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size_t errlen)
+{
+    const double axes = p->v[RIG_P_AXES];
+    if (axes > 1.0) {
+        return rig_params_fail(err, errlen,
+                               "%s:%u: %s: %g axes are parsed, but this build runs one axis (the "
+                               "multi-axis target is not built yet)",
+                               p->source != NULL ? p->source : "plant", p->line[RIG_P_AXES],
+                               rig_param_table[RIG_P_AXES].key, axes);
+    }
+    rig_params_t view;
+    rig_params_axis_view(p, 1u, &view);
+    return rig_params_to_coeffs(&view, c, err, errlen);
+}
