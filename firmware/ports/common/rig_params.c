@@ -125,7 +125,8 @@ static int parse_value(const char *src, unsigned lineno, rig_param_id_t id, cons
     return 0;
 }
 
-/* The first line (in the file) of an axisN key with N above `axes`. */
+/* The first line (in the file) of an axisN key of no such axis: N = 0, a
+ * leading zero, or N above `axes` (RIG_MAX_AXES included). */
 typedef struct bad_axis {
     unsigned line; /* 0: none */
     char key[512];
