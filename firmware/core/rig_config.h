@@ -38,7 +38,8 @@
 #define RIG_HARD_VALVE_CMD_Q30 (1L << 30)
 #endif
 
-/* Most coupled axes one target runs (issue #18; the board sets 1). */
+/* Most coupled axes (actuators) one target runs (plant file `axes`, issue
+ * 18's four-poster). A board with room for one drive buffer sets it to 1. */
 #ifndef RIG_MAX_AXES
 #define RIG_MAX_AXES 4
 #endif
