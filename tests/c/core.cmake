@@ -56,3 +56,12 @@ target_include_directories(test_board_header PRIVATE ${RIG_TEST_GEN})
 target_compile_options(test_board_header PRIVATE ${ILCRIG_C_WARNINGS})
 target_link_libraries(test_board_header PRIVATE rig_params ${CMOCKA_LIB})
 add_test(NAME core.board_header_is_the_conversion COMMAND test_board_header ${RIG_TEST_PLANT})
+
+# rigsim's drive reader with one column per axis (ports/linux/rig_drive_csv.c).
+add_executable(test_drive_csv ${CMAKE_CURRENT_LIST_DIR}/test_drive_csv.c
+                              ${CMAKE_SOURCE_DIR}/firmware/ports/linux/rig_drive_csv.c)
+target_include_directories(test_drive_csv PRIVATE ${CMAKE_SOURCE_DIR}/firmware/ports/linux)
+target_compile_options(test_drive_csv PRIVATE ${ILCRIG_C_WARNINGS})
+target_compile_definitions(test_drive_csv PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(test_drive_csv PRIVATE rig_params ${CMOCKA_LIB} m)
+add_test(NAME core.test_drive_csv COMMAND test_drive_csv)

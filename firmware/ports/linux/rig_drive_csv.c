@@ -1,6 +1,8 @@
 /* rig_drive_csv.c - rigsim's reader of a drive file; the format is in the header. */
 #include "rig_drive_csv.h"
 
+#include "rig_warp.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -8,7 +10,7 @@
 #include <string.h>
 #include <sys/types.h>
 
-#define FIELDS_MAX 3u /* two are wanted; a third one is reported as extra */
+#define FIELDS_MAX (RIG_DRIVE_CSV_COLUMNS_MAX + 2u) /* time, the columns, one extra is reported */
 
 typedef struct {
     const char *s[FIELDS_MAX];
@@ -227,9 +229,39 @@ static int blank(const char *s)
     return *s == '\0';
 }
 
+/* The mm per unit of the header's column `name` (`<name>_<unit>`), or 0 with
+ * the message in err. */
+static double column_scale(const char *src, const char *name, char *err, size_t err_len)
+{
+    const char *us = strrchr(name, '_');
+    double scale;
+    if (us == NULL || us == name || us[1] == '\0') {
+        msg(err, err_len, "%s: line 1: column `%.40s` has no unit: expected `<name>_mm`", src,
+            name);
+        return 0.0;
+    }
+    scale = mm_per(us + 1);
+    if (scale == 0.0) {
+        msg(err, err_len,
+            "%s: line 1: column `%.40s`: `%.16s` is not a length unit (mm, cm, m, um, in)", src,
+            name, us + 1);
+    }
+    return scale;
+}
+
 int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_stroke_mm_q16,
                        int32_t step_max_mm_q16, rig_drive_t *d, char *note, size_t note_len,
                        char *err, size_t err_len)
+{
+    const rig_drive_csv_limits_t lim = {
+        1u, { half_stroke_mm_q16 }, { step_max_mm_q16 }, { 0 }, 0
+    };
+    return rig_drive_csv_read_n(in, src, rate_hz, &lim, d, note, note_len, err, err_len);
+}
+
+int rig_drive_csv_read_n(FILE *in, const char *src, double rate_hz,
+                         const rig_drive_csv_limits_t *lim, rig_drive_t d[], char *note,
+                         size_t note_len, char *err, size_t err_len)
 {
     char *line = NULL;
     size_t cap = 0u;
@@ -238,16 +270,25 @@ int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_s
     int nul = 0;
     ssize_t n;
     fields_t f;
-    double scale;
-    const char *us;
+    double scale[RIG_DRIVE_CSV_COLUMNS_MAX];
+    char names[RIG_DRIVE_CSV_COLUMNS_MAX][48];
     char *h;
-    const double half_mm = (double)half_stroke_mm_q16 / 65536.0;
+    const unsigned cols = lim->n;
+    size_t samples = 0u;
+    unsigned a;
     int rc = -1;
 
-    d->x = NULL;
-    d->n = d->cap = 0u;
-    d->t0_s = 0.0;
+    for (a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
+        d[a].x = NULL;
+        d[a].n = d[a].cap = 0u;
+        d[a].t0_s = 0.0;
+    }
     note[0] = '\0';
+    if (cols < 1u || cols > RIG_DRIVE_CSV_COLUMNS_MAX) {
+        msg(err, err_len, "%s: %u drive columns asked for, 1..%u supported", src, cols,
+            RIG_DRIVE_CSV_COLUMNS_MAX);
+        goto out;
+    }
     n = read_line(in, &line, &cap, &nul);
     if (n < 0) {
         msg(err, err_len, "%s: empty drive, expected a header `time_s,<name>_mm`", src);
@@ -266,31 +307,39 @@ int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_s
         msg(err, err_len, "%s: line 1: the header is not UTF-8 text", src);
         goto out;
     }
-    if (split(h, &f) != 0 || f.n != 2u || strcmp(f.s[0], "time_s") != 0 || f.s[1][0] == '\0') {
-        msg(err, err_len, "%s: line 1: header must be `time_s,<name>_<unit>` (one drive column)",
-            src);
+    if (split(h, &f) != 0 || f.n != cols + 1u || strcmp(f.s[0], "time_s") != 0) {
+        if (cols == 1u) {
+            msg(err, err_len,
+                "%s: line 1: header must be `time_s,<name>_<unit>` (one drive column)", src);
+        } else {
+            msg(err, err_len,
+                "%s: line 1: header must be `time_s,<name>_<unit>,...` with %u drive columns "
+                "(one per axis), got %lu",
+                src, cols, (unsigned long)(f.n > 0u ? f.n - 1u : 0u));
+        }
         goto out;
     }
-    us = strrchr(f.s[1], '_');
-    if (us == NULL || us == f.s[1] || us[1] == '\0') {
-        msg(err, err_len, "%s: line 1: column `%.40s` has no unit: expected `<name>_mm`", src,
-            f.s[1]);
-        goto out;
-    }
-    scale = mm_per(us + 1);
-    if (scale == 0.0) {
-        msg(err, err_len,
-            "%s: line 1: column `%.40s`: `%.16s` is not a length unit (mm, cm, m, um, in)", src,
-            f.s[1], us + 1);
-        goto out;
-    }
-    if (scale != 1.0) {
-        msg(note, note_len, "converted %.40s to mm (x %g)", f.s[1], scale);
+    for (a = 0u; a < cols; ++a) {
+        const char *name = f.s[a + 1u];
+        if (name[0] == '\0') {
+            msg(err, err_len, "%s: line 1: header must be `time_s,<name>_<unit>`%s", src,
+                cols == 1u ? " (one drive column)" : ": an empty column name");
+            goto out;
+        }
+        scale[a] = column_scale(src, name, err, err_len);
+        if (scale[a] == 0.0) {
+            goto out;
+        }
+        msg(names[a], sizeof names[a], "%.40s", name);
+        if (scale[a] != 1.0 && note[0] == '\0') {
+            msg(note, note_len, "converted %.40s to mm (x %g)", name, scale[a]);
+        }
     }
 
     while ((n = read_line(in, &line, &cap, &nul)) >= 0) {
         double t;
-        double x;
+        double x[RIG_DRIVE_CSV_COLUMNS_MAX];
+        int32_t q[RIG_DRIVE_CSV_COLUMNS_MAX];
         char *end;
         ++lineno;
         if (nul) {
@@ -311,49 +360,94 @@ int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_s
             msg(err, err_len, "%s: line %lu: unbalanced quotes", src, lineno);
             goto out;
         }
-        if (f.n != 2u) {
-            msg(err, err_len, "%s: line %lu: %lu fields, expected 2 (time_s,value)", src, lineno,
-                (unsigned long)f.n);
+        if (f.n != cols + 1u) {
+            if (cols == 1u) {
+                msg(err, err_len, "%s: line %lu: %lu fields, expected 2 (time_s,value)", src,
+                    lineno, (unsigned long)f.n);
+            } else {
+                msg(err, err_len, "%s: line %lu: %lu fields, expected %u (time_s and %u drives)",
+                    src, lineno, (unsigned long)f.n, cols + 1u, cols);
+            }
             goto out;
         }
-        if (!is_decimal(f.s[0]) || !is_decimal(f.s[1])) {
-            msg(err, err_len, "%s: line %lu: sample %lu: `%.24s,%.24s` is not two decimal numbers",
-                src, lineno, (unsigned long)d->n, f.s[0], f.s[1]);
-            goto out;
+        for (a = 0u; a <= cols; ++a) {
+            if (!is_decimal(f.s[a])) {
+                if (cols == 1u) {
+                    msg(err, err_len,
+                        "%s: line %lu: sample %lu: `%.24s,%.24s` is not two decimal numbers", src,
+                        lineno, (unsigned long)samples, f.s[0], f.s[1]);
+                } else {
+                    msg(err, err_len,
+                        "%s: line %lu: sample %lu: %s `%.24s` is not a decimal number", src, lineno,
+                        (unsigned long)samples, a == 0u ? "time_s" : names[a - 1u], f.s[a]);
+                }
+                goto out;
+            }
         }
         errno = 0;
         t = strtod(f.s[0], &end);
-        x = strtod(f.s[1], &end) * scale;
-        if (errno == ERANGE || !isfinite(t) || !isfinite(x)) {
-            msg(err, err_len, "%s: line %lu: sample %lu: number out of range", src, lineno,
-                (unsigned long)d->n);
-            goto out;
+        for (a = 0u; a < cols; ++a) {
+            x[a] = strtod(f.s[a + 1u], &end) * scale[a];
         }
-        if (d->n == 0u) {
-            d->t0_s = t;
+        for (a = 0u; a < cols; ++a) {
+            if (errno == ERANGE || !isfinite(t) || !isfinite(x[a])) {
+                msg(err, err_len, "%s: line %lu: sample %lu: number out of range", src, lineno,
+                    (unsigned long)samples);
+                goto out;
+            }
         }
-        if (fabs(t - d->t0_s - (double)d->n / rate_hz) > 0.25 / rate_hz) {
+        if (samples == 0u) {
+            for (a = 0u; a < cols; ++a) {
+                d[a].t0_s = t;
+            }
+        }
+        if (fabs(t - d[0].t0_s - (double)samples / rate_hz) > 0.25 / rate_hz) {
             msg(err, err_len, "%s: line %lu: sample %lu: time_s %.9g is not on the %g Hz grid", src,
-                lineno, (unsigned long)d->n, t, rate_hz);
+                lineno, (unsigned long)samples, t, rate_hz);
             goto out;
         }
-        if (fabs(x) > half_mm) {
-            msg(err, err_len, "%s: line %lu: sample %lu: %.6g mm beyond the stroke limit +-%g mm",
-                src, lineno, (unsigned long)d->n, x, half_mm);
-            goto out;
+        for (a = 0u; a < cols; ++a) {
+            const double half_mm = (double)lim->half_stroke_mm_q16[a] / 65536.0;
+            if (fabs(x[a]) > half_mm) {
+                if (cols == 1u) {
+                    msg(err, err_len,
+                        "%s: line %lu: sample %lu: %.6g mm beyond the stroke limit +-%g mm", src,
+                        lineno, (unsigned long)samples, x[a], half_mm);
+                } else {
+                    msg(err, err_len,
+                        "%s: line %lu: sample %lu: %s: %.6g mm beyond the stroke limit +-%g mm",
+                        src, lineno, (unsigned long)samples, names[a], x[a], half_mm);
+                }
+                goto out;
+            }
+            q[a] = (int32_t)lrint(x[a] * 65536.0);
+            if (push(&d[a], q[a]) != 0) {
+                msg(err, err_len, "%s: out of memory at sample %lu", src, (unsigned long)samples);
+                goto out;
+            }
         }
-        if (push(d, (int32_t)lrint(x * 65536.0)) != 0) {
-            msg(err, err_len, "%s: out of memory at sample %lu", src, (unsigned long)d->n);
-            goto out;
-        }
-        if (d->n >= 2u) {
-            const int64_t step = (int64_t)d->x[d->n - 1u] - d->x[d->n - 2u];
-            if (step > step_max_mm_q16 || step < -(int64_t)step_max_mm_q16) {
+        ++samples;
+        for (a = 0u; a < cols && samples >= 2u; ++a) {
+            const int64_t step = (int64_t)d[a].x[samples - 1u] - d[a].x[samples - 2u];
+            const int32_t step_max = lim->step_max_mm_q16[a];
+            if (step > step_max || step < -(int64_t)step_max) {
                 msg(err, err_len,
-                    "%s: line %lu: sample %lu: a step of %.6g mm in one tick (%.6g mm/s) is "
+                    "%s: line %lu: sample %lu: %s%sa step of %.6g mm in one tick (%.6g mm/s) is "
                     "over the velocity limit %g mm/s",
-                    src, lineno, (unsigned long)(d->n - 1u), (double)step / 65536.0,
-                    (double)step / 65536.0 * rate_hz, (double)step_max_mm_q16 / 65536.0 * rate_hz);
+                    src, lineno, (unsigned long)(samples - 1u), cols == 1u ? "" : names[a],
+                    cols == 1u ? "" : ": ", (double)step / 65536.0,
+                    (double)step / 65536.0 * rate_hz, (double)step_max / 65536.0 * rate_hz);
+                goto out;
+            }
+        }
+        if (cols > 1u && lim->warp_max_mm_q16 > 0) {
+            const int64_t w = rig_warp_q16(lim->warp_w_q24, q, cols);
+            if (w > lim->warp_max_mm_q16 || w < -(int64_t)lim->warp_max_mm_q16) {
+                msg(err, err_len,
+                    "%s: line %lu: sample %lu: a warp of %.6g mm between the axes is beyond the "
+                    "limit +-%g mm (limits.warp_mm)",
+                    src, lineno, (unsigned long)(samples - 1u), (double)w / 65536.0,
+                    (double)lim->warp_max_mm_q16 / 65536.0);
                 goto out;
             }
         }
@@ -362,18 +456,20 @@ int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_s
         msg(err, err_len, "%s: read error", src);
         goto out;
     }
-    if (d->n < 2u) {
+    if (samples < 2u) {
         msg(err, err_len, "%s: %lu sample%s: a drive needs at least two (they give its rate)", src,
-            (unsigned long)d->n, d->n == 1u ? "" : "s");
+            (unsigned long)samples, samples == 1u ? "" : "s");
         goto out;
     }
     rc = 0;
 out:
     free(line);
     if (rc != 0) {
-        free(d->x);
-        d->x = NULL;
-        d->n = d->cap = 0u;
+        for (a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
+            free(d[a].x);
+            d[a].x = NULL;
+            d[a].n = d[a].cap = 0u;
+        }
     }
     return rc;
 }

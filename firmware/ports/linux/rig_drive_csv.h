@@ -23,6 +23,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "rig_config.h" /* RIG_MAX_AXES */
+
 #define RIG_DRIVE_CSV_MSG_LEN 256u
 
 /* A drive read into memory: n samples, Q16.16 mm, starting at t0_s. */
@@ -33,6 +35,21 @@ typedef struct {
     double t0_s;
 } rig_drive_t;
 
+/* Most drive columns of a file: one per axis. */
+#define RIG_DRIVE_CSV_COLUMNS_MAX RIG_MAX_AXES
+
+/* The limits a multi-column drive is held to (the target's rules): per
+ * column the software half stroke and largest step (rig_limits_t), and the
+ * warp limit between the axes (rig_warp.h: weights Q8.24, max mm Q16.16, 0 =
+ * off; only for n > 1). */
+typedef struct {
+    unsigned n; /* drive columns, 1..RIG_DRIVE_CSV_COLUMNS_MAX */
+    int32_t half_stroke_mm_q16[RIG_DRIVE_CSV_COLUMNS_MAX];
+    int32_t step_max_mm_q16[RIG_DRIVE_CSV_COLUMNS_MAX];
+    int32_t warp_w_q24[RIG_DRIVE_CSV_COLUMNS_MAX];
+    int32_t warp_max_mm_q16;
+} rig_drive_csv_limits_t;
+
 /* Reads the whole drive from `in` (named `src` in messages). rate_hz: the
  * plant's rate; half_stroke_mm_q16 and step_max_mm_q16: the software limits
  * (rig_limits_t). Returns 0 with `d` filled (free d->x) and `note` set to a
@@ -41,5 +58,15 @@ typedef struct {
 int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_stroke_mm_q16,
                        int32_t step_max_mm_q16, rig_drive_t *d, char *note, size_t note_len,
                        char *err, size_t err_len);
+
+/* The same for a drive of lim->n columns, `time_s,<name>_<unit>,...`, one
+ * per axis in axis order, each with its own length unit; column a goes to
+ * d[a] (d has RIG_DRIVE_CSV_COLUMNS_MAX entries; on error all are freed).
+ * Every sample within its axis's stroke, every step within its velocity
+ * limit, and every row within the warp limit. With n = 1 it is
+ * rig_drive_csv_read, messages included. */
+int rig_drive_csv_read_n(FILE *in, const char *src, double rate_hz,
+                         const rig_drive_csv_limits_t *lim, rig_drive_t d[], char *note,
+                         size_t note_len, char *err, size_t err_len);
 
 #endif /* RIG_DRIVE_CSV_H */
