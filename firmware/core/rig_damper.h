@@ -17,9 +17,10 @@
  *   ratio_q30   slope above the knee / below it, Q1.30 (0 < ratio <= 1.0)
  *   knee_q16    blow-off knee, mm/s Q16.16 (INT32_MAX: no knee)
  *   result      N Q16.16 in int64
- * Bounds the caller keeps (no overflow): c_q16 |v_q16| < 2^62, and above the
- * knee c_q16 |v_q16 - knee_q16| < 2^49, so that ((c (v - knee)) >> 16) *
- * ratio_q30 < 2^63 (the coupled specimen: c_q16 <= 2^20, |v| <= 2^28).
+ * Bounds (no overflow): c_q16 < 2^31 and |v_q16| < 2^31, so c v < 2^62; the
+ * slope above the knee is applied by scale_q30 below, exact for any such
+ * product (the plant file allows c up to 1e5 N s/m, c_q16 ~ 2^22.6, where a
+ * plain (c (v - knee) >> 16) * ratio_q30 would overflow above ~1.3 m/s).
  */
 #ifndef RIG_DAMPER_H
 #define RIG_DAMPER_H
@@ -45,6 +46,19 @@ static inline unsigned rig_damper_region(const rig_damper_coeffs_t *d, int32_t v
     return i;
 }
 
+/* rig_rshift_round(x * r_q30, 30) for 0 <= r_q30 <= 2^30 and |x| < 2^62,
+ * without forming the product: |x| = h 2^30 + l, so |x| r = h r 2^30 + l r
+ * and the rounded quotient is h r + round(l r / 2^30), bit for bit (half
+ * away from zero on the magnitude, as rig_rshift_round). */
+static inline int64_t rig_damper_scale_q30(int64_t x, int32_t r_q30)
+{
+    const uint64_t m = (x < 0) ? (uint64_t)0 - (uint64_t)x : (uint64_t)x;
+    const uint64_t r = (uint64_t)(uint32_t)r_q30;
+    const uint64_t q =
+        (m >> 30) * r + (((m & (((uint64_t)1 << 30) - 1u)) * r + ((uint64_t)1 << 29)) >> 30);
+    return (x < 0) ? -(int64_t)q : (int64_t)q;
+}
+
 /* The damper force at closing speed v, N Q16.16 (64-bit), sign of v. */
 static inline int64_t rig_damper_force_q16(const rig_damper_coeffs_t *d, int32_t v_q16)
 {
@@ -57,7 +71,7 @@ static inline int64_t rig_damper_force_q16(const rig_damper_coeffs_t *d, int32_t
     } else {
         const int64_t f_knee = rig_rshift_round(cc * knee, 16);
         const int64_t above = rig_rshift_round(cc * ((int64_t)v_q16 - knee), 16);
-        f = f_knee + rig_rshift_round(above * d->ratio_q30, 30);
+        f = f_knee + rig_damper_scale_q30(above, d->ratio_q30);
     }
     return f;
 }

@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 
+#include "rig_damper.h"
 #include "rig_fixed.h"
 #include "rig_loop.h"
 #include "rig_coeffs.h"
@@ -490,10 +491,43 @@ static void test_sensor_quantisation_and_noise(void **state)
     assert_true(same < 10);
 }
 
+/* The damper's slope above the knee: rig_damper_scale_q30 is
+ * rig_rshift_round(x r, 30) wherever that product fits, and exact (against
+ * double, exact below 2^53) where it would not: the plant file's largest damper,
+ * 1e5 N s/m (100 N/(mm/s)), at 2^30 mm/s Q16.16 (16 m/s) above a 10 mm/s knee
+ * overflowed int64 before (UBSan). */
+static void test_damper_slope_without_overflow(void **state)
+{
+    (void)state;
+    uint64_t z = 88172645463325252ULL;
+    for (int k = 0; k < 200000; ++k) {
+        z ^= z << 13;
+        z ^= z >> 7;
+        z ^= z << 17;
+        const int64_t x = (int64_t)(z >> 31) - ((int64_t)1 << 32); /* |x| < 2^33: x r < 2^63 */
+        const int32_t r = (int32_t)((z & 0x7FFFFFFFu) % ((1u << 30) + 1u));
+        assert_true(rig_damper_scale_q30(x, r) == rig_rshift_round(x * r, 30));
+    }
+    const rig_damper_coeffs_t d = { { 100 << 16, 100 << 16 }, 1 << 30, 10 << 16 };
+    for (int32_t v = (int32_t)1 << 20; v > 0 && v < INT32_MAX / 2; v *= 2) {
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const int32_t vs = sgn * (v + 12345);
+            /* ratio 1: the law is c v throughout; c v < 2^53 is exact in double */
+            const double want = round((double)d.c_q16[0] * (double)vs / 65536.0);
+            const int64_t got = rig_damper_force_q16(&d, vs);
+            assert_true(fabs((double)got - want) <= 1.0);
+        }
+    }
+    const int64_t big = (int64_t)1 << 50; /* beyond the plain product's range */
+    assert_true(rig_damper_scale_q30(big, 1 << 29) == big / 2);
+    assert_true(rig_damper_scale_q30(-big - 1, 3 << 28) == -(((big + 1) * 3 + 2) / 4));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sat_edges),
+        cmocka_unit_test(test_damper_slope_without_overflow),
         cmocka_unit_test(test_rounding),
         cmocka_unit_test(test_floor_div_and_counter),
         cmocka_unit_test(test_pid_p_and_ff_exact),
