@@ -29,9 +29,18 @@ set_tests_properties(core.ref_vs_core PROPERTIES TIMEOUT 900)
 # The coupled specimen of issue #18 (a rigid body on 2..4 platens, tyre
 # lift-off) in double: its own executable, so that the ref_vs_core compile does
 # not grow; checked against the host's car (statics, modes) and the analytic
-# beam before the core is compared with it.
+# beam, then the four-poster (MIDSIZE on four linear.ini axes) and the
+# two-poster beam (two axes) of the core's rig_axes against the reference's
+# N axes + specimen integrated together (a raised sine and the standard road
+# on axis 1). Its signals go to their own folder: ctest -j may run
+# core.ref_vs_core's writer at the same time.
 add_executable(ref_coupled ${CMAKE_CURRENT_LIST_DIR}/ref_coupled.cpp)
 set_target_properties(ref_coupled PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 target_include_directories(ref_coupled SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
+target_include_directories(ref_coupled PRIVATE ${CMAKE_SOURCE_DIR}/tests/c) # specimens.h
 target_compile_options(ref_coupled PRIVATE -O2 -Wall -Wextra -Werror)
-add_test(NAME core.ref_coupled COMMAND ref_coupled)
+target_link_libraries(ref_coupled PRIVATE rig_params)
+set(RIG_REF_COUPLED_SIGNALS ${CMAKE_BINARY_DIR}/ref-signals-coupled)
+add_test(NAME core.ref_coupled
+         COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_COUPLED_SIGNALS}' && '$<TARGET_FILE:ref_coupled>' --signals '${RIG_REF_COUPLED_SIGNALS}' '${CMAKE_SOURCE_DIR}/hil/plants/linear.ini'")
+set_tests_properties(core.ref_coupled PROPERTIES TIMEOUT 300)

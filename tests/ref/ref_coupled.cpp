@@ -1,8 +1,10 @@
-// ref_coupled.cpp - checks of the coupled-specimen reference (ref_specimen.hpp)
-// before the fixed-point core is compared with it (issue #18): on the host's
-// mid-size car (ilcrig._fourposter.MIDSIZE, its values copied here with their
-// source) and a two-poster beam.
+// ref_coupled.cpp - the coupled-specimen reference (ref_specimen.hpp) checked
+// on its own, then the fixed-point core's coupled axes (rig_axes_step)
+// against it (issue #18, plan18 section 3). The specimens are the C tests'
+// (tests/c/specimens.h): the host's mid-size car (ilcrig._fourposter.MIDSIZE)
+// and the two-poster beam; an analytic symmetric beam for the modes.
 //
+// The specimen alone (platens as functions of time):
 //  - static tyre loads equal the host's Car.static_tyre_load_n();
 //  - the linearised modes equal the host's documented ones (heave 1.21, pitch
 //    1.30, roll 1.65, wheel hop 11.6-12.4 Hz; damping 0.30, 0.29, 0.38,
@@ -12,10 +14,54 @@
 //  - driving one platen moves every other corner's remote sensor (by more than
 //    1e-3 of the driven one's rms; a held body would give 1e-12, the rounding);
 //  - a fast drop of a platen lifts its tyre off, a slow one does not.
+//
+// The rig (usage: ref_coupled --signals DIR PLANT.ini, a linear-actuator
+// plant without oil column or own specimen: linear.ini): N axes of the plant
+// file's VALUES (ref_axis.hpp: the continuous valve eq. 2-4 and actuator eq. 5
+// with the specimen's reaction F on the piston, v' += 1000 F / M mm/s^2 as
+// docs/plant-physics.md "External force on the piston"; the PID-FF of eq. 1
+// in double on each axis's own LVDT at the tick, the command held over it)
+// and the specimen on the actuators' own x, v, one state integrated by RK4 at
+// 16 steps per tick (62.5 us at 1 kHz: h/tau = 0.21 for the fastest pole, the
+// actuator's 1/tau, well inside RK4's stability limit 2.78; converged: the
+// same run at 32 steps differs by at most 2.2e-5 of a signal's rms). The core
+// instead takes the exact ZOH of each actuator per substep with the force
+// held, and the specimen's leapfrog staggered after it. Sensor noise and
+// quantisation off; drive on axis 1 only: a 10 mm 1.5 Hz sine raised over
+// 1 s (10 s), and the standard road (DIR/road_<rate>.txt, 20 s). Required:
+// every LVDT fit >= 99.99 %, every remote sensor (spindle or beam end
+// acceleration) fit >= 99.9 % (fit = 1 - sum e^2 / sum y^2, y the
+// reference), the non-driven corners' rms >= 1 % of the driven one's (sine;
+// road 0.1 %: measured 0.53 % at the car's other front corner), the maximum
+// errors printed in Q16.16 LSB. Measured at 1 kHz x 2 substeps (linear.ini):
+// four-poster LVDT fits >= 99.9953 %, spindles >= 99.9872 %; two-poster LVDT
+// >= 99.995 %, beam ends >= 99.9993 %. With the platen force's sign flipped in
+// the reference (-DREF_PLATEN_FORCE_SIGN=-1) the checks fail.
 // Exit 0 when every check holds; each failure is printed.
+#include "ref_axis.hpp"
 #include "ref_specimen.hpp"
 
 #include <cstdio>
+#include <cstdlib>
+#include <string>
+
+extern "C" {
+#include "rig_axes.h"
+// C's { 0 } initialiser, which C++ warns about
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#include "specimens.h" // MIDSIZE and the beam, engineering units (tests/c)
+#pragma GCC diagnostic pop
+}
+
+// The sign of the specimen's force on the pistons in the reference (+1: the
+// body's reaction as it is); -DREF_PLATEN_FORCE_SIGN=-1 is the deliberate
+// error the comparison with the core must catch.
+#ifndef REF_PLATEN_FORCE_SIGN
+#define REF_PLATEN_FORCE_SIGN 1.0
+#endif
+// RK4 steps of the coupled reference per tick (checked against twice as many).
+#define REF_STEPS_PER_TICK 16u
 
 namespace
 {
@@ -24,35 +70,42 @@ int failures = 0;
 
 void check(bool ok, const char *what, double got, double want)
 {
-    std::printf("%-58s %12.6g  (want %.6g)  %s\n", what, got, want, ok ? "ok" : "FAILED");
+    std::printf("%-58s %14.9g  (want %.6g)  %s\n", what, got, want, ok ? "ok" : "FAILED");
     if (!ok) {
         ++failures;
     }
 }
 
-// ilcrig._fourposter.MIDSIZE (host/src/ilcrig/_fourposter.py, class Car)
+// ------------------------------------------------------- the core against it
+
+// The specimen of the C tests (tests/c/specimens.h: the one source of MIDSIZE
+// and the beam in engineering units) as the reference's Body, SI.
+ref::Body to_body(const rig_specimen_phys_t &p)
+{
+    ref::Body b;
+    b.mass_kg = p.body_kg;
+    b.pitch_kgm2 = p.pitch_kgm2;
+    b.roll_kgm2 = p.roll_kgm2;
+    for (unsigned i = 0; i < p.n; ++i) {
+        ref::Corner c;
+        c.x_m = p.x_m[i];
+        c.y_m = p.y_m[i];
+        c.unsprung_kg = p.unsprung_kg[i];
+        c.spring_n_m = 1000.0 * p.spring_n_mm[i];
+        c.tyre_n_m = 1000.0 * p.tyre_n_mm[i];
+        c.damper.c_comp = p.compression_n_s_m[i];
+        c.damper.c_reb = p.rebound_n_s_m[i];
+        c.damper.knee_m_s = p.knee_mm_s[i] / 1000.0;
+        c.damper.ratio = p.knee_mm_s[i] > 0 ? p.ratio[i] : 1.0;
+        b.corner.push_back(c);
+    }
+    return b;
+}
+
+// ilcrig._fourposter.MIDSIZE, from tests/c/specimens.h (its one copy in C)
 ref::Body midsize()
 {
-    const double a = 1.25, b = 1.45, t = 1.55;
-    ref::Body car;
-    car.mass_kg = 1500.0;
-    car.pitch_kgm2 = 1500.0 * a * b;
-    car.roll_kgm2 = 1500.0 * 0.6 * 0.6;
-    const double x[4] = { a, a, -b, -b }, y[4] = { t / 2, -t / 2, t / 2, -t / 2 };
-    const double mu[4] = { 40, 40, 36, 36 }, cc[4] = { 1200, 1200, 1000, 1000 };
-    const double cr[4] = { 3200, 3200, 3000, 3000 };
-    for (int i = 0; i < 4; ++i) {
-        ref::Corner c;
-        c.x_m = x[i];
-        c.y_m = y[i];
-        c.unsprung_kg = mu[i];
-        c.spring_n_m = 25e3;
-        c.tyre_n_m = 200e3;
-        c.damper.c_comp = cc[i];
-        c.damper.c_reb = cr[i];
-        car.corner.push_back(c);
-    }
-    return car;
+    return to_body(::car());
 }
 
 // the two-poster of plan18 (hil/plants/two-poster.ini to come): 400 kg,
@@ -266,12 +319,270 @@ void dynamics()
     }
 }
 
+// The N-axis rig in double: N linear axes (ref_axis.hpp's continuous valve
+// and eq. 5 actuator, plus the platen force F_i of the specimen on axis i's
+// piston) and the specimen (ref_specimen.hpp), one state vector integrated by
+// classical RK4 at `per_tick` steps per tick; the platens the body sees are
+// the actuators' own x, v (mm, mm/s -> m, m/s), the force on the piston is
+// the body's reaction (N, +x). The PID-FF of eq. 1 per axis at the tick on
+// its own LVDT (x, noise off), its command held over the tick. Records each
+// axis's LVDT and each corner's remote sensor at the end of every tick.
+struct Rig {
+    std::vector<ref_axis::Model> ax;
+    std::vector<ref_axis::Pid> pid;
+    ref::Specimen spec;
+    unsigned per_tick;
+    Eigen::VectorXd s; // axis states (6 each), then the specimen's
+
+    Rig(const rig_params_t &p, const ref::Body &b, unsigned steps) : spec(b), per_tick(steps)
+    {
+        const int n = b.n();
+        for (int a = 0; a < n; ++a) {
+            ax.push_back(ref_axis::build(p));
+            pid.emplace_back(p, ax.back().vmax);
+        }
+        s = Eigen::VectorXd::Zero(ref_axis::N * n + spec.state.size());
+    }
+
+    Eigen::VectorXd deriv(const Eigen::VectorXd &x, const std::vector<double> &u,
+                          Eigen::VectorXd *sensors) const
+    {
+        const int n = static_cast<int>(ax.size()), na = ref_axis::N * n;
+        Eigen::VectorXd p(n), dp(n), fp(n), d(x.size());
+        for (int a = 0; a < n; ++a) {
+            p(a) = x(ref_axis::N * a + 3) / 1000.0;
+            dp(a) = x(ref_axis::N * a + 2) / 1000.0;
+        }
+        d.tail(x.size() - na) = spec.deriv(x.tail(x.size() - na), p, dp, &fp);
+        for (int a = 0; a < n; ++a) {
+            const ref_axis::Vec z = x.segment<ref_axis::N>(ref_axis::N * a);
+            d.segment<ref_axis::N>(ref_axis::N * a) =
+                ref_axis::deriv_ext(ax[static_cast<size_t>(a)], z, u[static_cast<size_t>(a)],
+                                    REF_PLATEN_FORCE_SIGN * fp(a));
+        }
+        if (sensors != nullptr) {
+            *sensors = spec.sensors_of(d.tail(x.size() - na));
+        }
+        return d;
+    }
+
+    // the spool limit and end stops as ref_axis::reference, after each step
+    void limits()
+    {
+        for (size_t a = 0; a < ax.size(); ++a) {
+            const ref_axis::Model &m = ax[a];
+            auto z = s.segment<ref_axis::N>(ref_axis::N * static_cast<int>(a));
+            ref_axis::spool_limit(m, z);
+            if (m.stops && std::fabs(z(3)) >= m.half) {
+                z(3) = std::copysign(m.half, z(3));
+                z(2) = z(3) > 0 ? std::fmin(z(2), 0.0) : std::fmax(z(2), 0.0);
+            }
+        }
+    }
+
+    // one tick from the references r (mm); returns LVDTs (mm) and sensors (m/s^2)
+    void tick(const std::vector<double> &r, std::vector<double> &lvdt, Eigen::VectorXd &acc)
+    {
+        const size_t n = ax.size();
+        std::vector<double> u(n);
+        for (size_t a = 0; a < n; ++a) {
+            u[a] = pid[a].step(r[a], s(ref_axis::N * static_cast<int>(a) + 3));
+        }
+        const double h = 1.0 / (ax[0].rate * per_tick);
+        for (unsigned k = 0; k < per_tick; ++k) {
+            const Eigen::VectorXd k1 = deriv(s, u, nullptr);
+            const Eigen::VectorXd k2 = deriv(s + h / 2 * k1, u, nullptr);
+            const Eigen::VectorXd k3 = deriv(s + h / 2 * k2, u, nullptr);
+            const Eigen::VectorXd k4 = deriv(s + h * k3, u, nullptr);
+            s += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+            limits();
+        }
+        (void)deriv(s, u, &acc);
+        lvdt.resize(n);
+        for (size_t a = 0; a < n; ++a) {
+            lvdt[a] = s(ref_axis::N * static_cast<int>(a) + 3);
+        }
+    }
+};
+
+struct Series {
+    std::vector<std::vector<double>> lvdt, acc; // [axis][tick]
+};
+
+// The reference on the drive r (mm, on axis 1; the others 0) at per_tick RK4 steps.
+Series run_reference(const rig_params_t &p, const ref::Body &b, const std::vector<double> &r,
+                     unsigned per_tick)
+{
+    Rig rig(p, b, per_tick);
+    const size_t n = static_cast<size_t>(b.n());
+    Series out{ std::vector<std::vector<double>>(n), std::vector<std::vector<double>>(n) };
+    std::vector<double> ref(n, 0.0), lvdt;
+    Eigen::VectorXd acc;
+    for (double x : r) {
+        ref[0] = x;
+        rig.tick(ref, lvdt, acc);
+        for (size_t a = 0; a < n; ++a) {
+            out.lvdt[a].push_back(lvdt[a]);
+            out.acc[a].push_back(acc(static_cast<int>(a)));
+        }
+    }
+    return out;
+}
+
+// The core (rig_axes_step) on the same drive: n linear axes of the plant file
+// and the specimen through its start-up conversion, at the axes' substeps.
+Series run_core(const rig_params_t &p, const rig_specimen_phys_t &phys,
+                const std::vector<int32_t> &rq)
+{
+    static rig_axes_coeffs_t c;
+    static rig_axes_t m;
+    char err[256];
+    unsigned substeps = 0;
+    c.n = static_cast<uint8_t>(phys.n);
+    c.coupled = 1;
+    for (unsigned a = 0; a < phys.n; ++a) {
+        if (rig_params_to_coeffs(&p, &c.axis[a], err, sizeof err) != 0) {
+            std::fprintf(stderr, "%s\n", err);
+            std::exit(2);
+        }
+    }
+    if (rig_specimen_to_coeffs(&phys, p.v[RIG_P_RATE_HZ], c.axis[0].substeps, &c.spec, &substeps,
+                               err, sizeof err) != 0 ||
+        substeps != c.axis[0].substeps || rig_axes_check(&c) != RIG_OK) {
+        std::fprintf(stderr, "ref_coupled: specimen conversion: %s (substeps %u)\n", err, substeps);
+        std::exit(2);
+    }
+    rig_axes_init(&m, &c);
+    Series out{ std::vector<std::vector<double>>(phys.n),
+                std::vector<std::vector<double>>(phys.n) };
+    int32_t ref[RIG_MAX_AXES] = { 0 };
+    for (size_t k = 0; k < rq.size(); ++k) {
+        rig_axes_out_t o;
+        ref[0] = rq[k];
+        rig_axes_step(&m, static_cast<uint32_t>(k), ref, &o);
+        for (unsigned a = 0; a < phys.n; ++a) {
+            out.lvdt[a].push_back(o.axis[a].pos_mm_q16 / 65536.0);
+            out.acc[a].push_back(o.accel_q16[a] / 65536.0);
+        }
+    }
+    return out;
+}
+
+// fit = 1 - sum e^2 / sum y^2 (%, as ref_vs_core), and max |e|
+std::pair<double, double> fit(const std::vector<double> &core, const std::vector<double> &ref)
+{
+    double se = 0, sr = 0, maxe = 0;
+    for (size_t i = 0; i < ref.size(); ++i) {
+        const double e = core[i] - ref[i];
+        se += e * e;
+        sr += ref[i] * ref[i];
+        maxe = std::max(maxe, std::fabs(e));
+    }
+    return { 100.0 * (1.0 - se / sr), maxe };
+}
+
+void core_vs_reference(const char *kind, const rig_params_t &p, const rig_specimen_phys_t &phys,
+                       const char *drive, const std::vector<double> &r)
+{
+    std::vector<int32_t> rq(r.size());
+    std::vector<double> rr(r.size());
+    for (size_t i = 0; i < r.size(); ++i) { // both see the same quantised reference
+        rq[i] = static_cast<int32_t>(std::lrint(r[i] * 65536.0));
+        rr[i] = rq[i] / 65536.0;
+    }
+    const ref::Body body = to_body(phys);
+    const Series ref = run_reference(p, body, rr, REF_STEPS_PER_TICK);
+    const Series core = run_core(p, phys, rq);
+    char what[120];
+    // RK4 converged: the same run at twice the steps
+    const Series fine = run_reference(p, body, rr, 2 * REF_STEPS_PER_TICK);
+    double conv = 0;
+    for (size_t a = 0; a < ref.acc.size(); ++a) {
+        const auto f = fit(ref.acc[a], fine.acc[a]);
+        conv = std::max(conv, f.second / rms(fine.acc[a]));
+        const auto g = fit(ref.lvdt[a], fine.lvdt[a]);
+        conv = std::max(conv, g.second / rms(fine.lvdt[a]));
+    }
+    // 1e-4 of the rms bounds the reference's own share of any fit below
+    // 1e-6 % (measured 1.7e-7 .. 2.2e-5: RK4 is 4th order in the smooth
+    // parts, the damper's slope change at v = 0 and the knee limit it)
+    std::snprintf(what, sizeof what, "%s %s: reference RK4 h vs h/2, max |e| / rms", kind, drive);
+    check(conv < 1e-4, what, conv, 1e-4);
+    for (size_t a = 0; a < ref.lvdt.size(); ++a) {
+        const auto f = fit(core.lvdt[a], ref.lvdt[a]);
+        std::snprintf(what, sizeof what, "%s %s: axis %zu LVDT fit %%, max err %.0f LSB", kind,
+                      drive, a + 1, f.second * 65536.0);
+        check(f.first >= 99.99, what, f.first, 99.99);
+    }
+    for (size_t a = 0; a < ref.acc.size(); ++a) {
+        const auto f = fit(core.acc[a], ref.acc[a]);
+        std::snprintf(what, sizeof what, "%s %s: corner %zu sensor fit %%, max err %.0f LSB", kind,
+                      drive, a + 1, f.second * 65536.0);
+        check(f.first >= 99.9, what, f.first, 99.9);
+    }
+    // coupled through the body: 1 % of the driven corner's rms on the sine;
+    // the road's 0.5-100 Hz content shakes the driven wheel at its hop (12
+    // Hz) alone, and the front-right spindle of the car measures 0.53 % of
+    // the driven one's, so 0.1 % there (a held body would give 0)
+    const double least = std::string(drive) == "road" ? 0.001 : 0.01;
+    for (size_t a = 1; a < ref.acc.size(); ++a) {
+        std::snprintf(what, sizeof what, "%s %s: corner %zu sensor rms / corner 1's (core)", kind,
+                      drive, a + 1);
+        const double q = rms(core.acc[a]) / rms(core.acc[0]);
+        check(q >= least, what, q, least);
+    }
+}
+
+// 10 mm at 1.5 Hz, raised from rest over its first second, 10 s at the rate
+std::vector<double> raised_sine(double rate)
+{
+    std::vector<double> r(static_cast<size_t>(10.0 * rate));
+    for (size_t k = 0; k < r.size(); ++k) {
+        const double t = static_cast<double>(k) / rate;
+        const double env = (t < 1.0) ? 0.5 * (1.0 - std::cos(M_PI * t)) : 1.0;
+        r[k] = 10.0 * env * std::sin(2.0 * M_PI * 1.5 * t);
+    }
+    return r;
+}
+
+void against_the_core(const char *plant, const std::string &signals)
+{
+    rig_params_t p;
+    char err[RIG_PARAMS_ERR_LEN];
+    if (rig_params_load(&p, plant, err, sizeof err) != 0) {
+        std::fprintf(stderr, "%s\n", err);
+        std::exit(2);
+    }
+    p.v[RIG_P_SENSOR_BITS] = 0; // noise and quantisation off
+    p.v[RIG_P_SENSOR_NOISE] = 0;
+    if (p.v[RIG_P_RATED_FLOW] != 0.0 || p.v[RIG_P_OIL_HZ] > 0.0 || p.v[RIG_P_SPEC_COMP] > 0.0 ||
+        p.v[RIG_P_SPEC_REB] > 0.0) {
+        std::fprintf(stderr,
+                     "ref_coupled: %s: the coupled reference models the linear actuator "
+                     "without oil column or own specimen only\n",
+                     plant);
+        std::exit(2);
+    }
+    const double rate = p.v[RIG_P_RATE_HZ];
+    const std::string road = signals + "/road_" + std::to_string(std::lrint(rate)) + ".txt";
+    for (const rig_specimen_phys_t &phys : { ::car(), ::beam() }) {
+        const char *kind = phys.n == 4 ? "four-poster" : "two-poster";
+        core_vs_reference(kind, p, phys, "sine", raised_sine(rate));
+        core_vs_reference(kind, p, phys, "road", ref_axis::read_signal(road));
+    }
+}
+
 } // namespace
 
-int main()
+int main(int argc, char **argv)
 {
+    if (argc != 4 || std::string(argv[1]) != "--signals") {
+        std::fprintf(stderr, "usage: ref_coupled --signals DIR PLANT.ini\n");
+        return 2;
+    }
     statics_and_modes();
     dynamics();
+    against_the_core(argv[3], argv[2]);
     std::printf("%s\n", failures == 0 ? "ref_coupled: every check holds" : "ref_coupled: FAILED");
     return failures == 0 ? 0 : 1;
 }

@@ -101,15 +101,24 @@ class Specimen
 
     const Body &body() const { return b_; }
 
+    // Derivative of a state s with the platens at p, dp, and the forces on
+    // the platens on the way (f_platen may be null): for a caller that
+    // integrates the specimen together with its actuators (ref_coupled.cpp).
+    Eigen::VectorXd deriv(const Eigen::VectorXd &s, const Eigen::VectorXd &p,
+                          const Eigen::VectorXd &dp, Eigen::VectorXd *f_platen) const;
+    // The remote sensors (as sensors()) of the derivative ds of a state.
+    Eigen::VectorXd sensors_of(const Eigen::VectorXd &ds) const
+    {
+        const int n = b_.n(), d = b_.dof();
+        const Eigen::VectorXd acc = ds.tail(d);
+        return b_.car() ? Eigen::VectorXd(acc.segment(3, n)) : Eigen::VectorXd(t_ * acc.head(3));
+    }
+
   private:
     Body b_;
     std::vector<double> f0_;
     Eigen::MatrixXd t_; // corner map: z_b = T [z theta phi]
     Eigen::VectorXd mass_;
-
-    // derivative of the state, and the corner and tyre forces on the way
-    Eigen::VectorXd deriv(const Eigen::VectorXd &s, const Eigen::VectorXd &p,
-                          const Eigen::VectorXd &dp, Eigen::VectorXd *f_platen) const;
 };
 
 // ---- implementation (header-only: one test executable includes it)
@@ -216,11 +225,10 @@ inline void Specimen::step(double t, double h, const Platens &platens)
 
 inline Eigen::VectorXd Specimen::sensors(double t, const Platens &platens) const
 {
-    const int n = b_.n(), d = b_.dof();
+    const int n = b_.n();
     Eigen::VectorXd p(n), dp(n);
     platens(t, p, dp);
-    const Eigen::VectorXd acc = deriv(state, p, dp, nullptr).tail(d);
-    return b_.car() ? Eigen::VectorXd(acc.segment(3, n)) : Eigen::VectorXd(t_ * acc.head(3));
+    return sensors_of(deriv(state, p, dp, nullptr));
 }
 
 inline Eigen::VectorXd Specimen::platen_forces(double t, const Platens &platens) const
