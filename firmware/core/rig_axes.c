@@ -67,7 +67,8 @@ void rig_axes_step(rig_axes_t *m, uint32_t tick, const int32_t ref_mm_q16[], rig
     }
     for (a = 0u; a < n; ++a) {
         rig_loop_finish(&m->loop[a], tick, &st[a], &out->axis[a]);
-        out->accel_q16[a] = rig_specimen_accel_q16(&m->spec, a);
+        out->accel_q16[a] =
+            rig_sensor_read(&c->accel[a], tick, rig_specimen_accel_q16(&m->spec, a));
         out->f_platen_q8[a] = m->f_platen_q8[a];
     }
 }

@@ -11,7 +11,9 @@
  *      forces for the next one (the actuators' and the specimen's steps are
  *      staggered, as the hydraulic actuator's piston and chambers are);
  *   3. rig_loop_finish on every axis (the LVDT, the outputs), and the remote
- *      sensors (the specimen's corner accelerations) of the last substep.
+ *      sensors: the specimen's corner accelerations of the last substep
+ *      through rig_sensor_read (c->accel[a]: noise, quantisation), as the
+ *      LVDT reads the position.
  * Without a coupled specimen (c->coupled == 0) each axis runs rig_loop_step
  * unchanged, so one axis is today's rig bit for bit.
  *
@@ -25,6 +27,7 @@
 
 #include "rig_config.h"
 #include "rig_loop.h"
+#include "rig_sensor.h"
 #include "rig_specimen.h"
 
 typedef struct rig_axes_coeffs {
@@ -32,6 +35,12 @@ typedef struct rig_axes_coeffs {
     uint8_t coupled; /* 1: spec couples the axes (spec.n == n, one corner each) */
     rig_coeffs_t axis[RIG_MAX_AXES];
     rig_specimen_coeffs_t spec;
+    /* the warp limit (rig_warp.h): weights Q8.24, bound mm Q16.16 (0: off);
+     * applied to the references by the target, not by rig_axes_step */
+    int32_t warp_w_q24[RIG_MAX_AXES];
+    int32_t warp_max_q16;
+    /* each corner's remote sensor (coupled only), on m/s^2 Q16.16 */
+    rig_sensor_coeffs_t accel[RIG_MAX_AXES];
 } rig_axes_coeffs_t;
 
 typedef struct rig_axes {
@@ -43,7 +52,8 @@ typedef struct rig_axes {
 
 typedef struct rig_axes_out {
     rig_loop_out_t axis[RIG_MAX_AXES];
-    int32_t accel_q16[RIG_MAX_AXES]; /* remote sensor of each corner, m/s^2 Q16.16 (0 uncoupled) */
+    int32_t accel_q16[RIG_MAX_AXES];   /* remote sensor reading of each corner, m/s^2 Q16.16
+                                        (0 uncoupled) */
     int32_t f_platen_q8[RIG_MAX_AXES]; /* the specimen's force on each platen, N Q24.8 */
 } rig_axes_out_t;
 
