@@ -9,7 +9,8 @@ set(RIG_COMMON_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_params.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_specimen_coeffs.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_capacity.c
     ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_coeffs_print.c
-    ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_single_axis.c)
+    ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_single_axis.c
+    ${CMAKE_CURRENT_SOURCE_DIR}/ports/common/rig_axes_coeffs.c)
 add_library(rig_params STATIC ${RIG_COMMON_SOURCES})
 target_include_directories(rig_params PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ports/common)
 target_link_libraries(rig_params PUBLIC rig_core m)

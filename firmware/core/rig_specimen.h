@@ -82,6 +82,9 @@
 /* Corners the model holds (N <= 4). */
 #define RIG_SPECIMEN_CORNERS 4
 
+/* The corner damper's largest coefficient, N s/m (c_q16 <= 2^20 above). */
+#define RIG_SPECIMEN_DAMPER_MAX_N_S_M 16000
+
 typedef struct rig_specimen_coeffs {
     uint8_t n;        /* corners, 1..RIG_SPECIMEN_CORNERS */
     uint8_t roll_on;  /* 1: the roll DOF (I_x > 0) */

@@ -16,9 +16,10 @@ set(RIG_CORE_TEST_SOURCES
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_specimen_coeffs.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_capacity.c
     ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_coeffs_print.c
-    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_single_axis.c)
+    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_single_axis.c
+    ${CMAKE_SOURCE_DIR}/firmware/ports/common/rig_axes_coeffs.c)
 set(RIG_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-foreach(t test_core_blocks test_core_loop test_golden test_hydraulic test_specimen test_axes test_params)
+foreach(t test_core_blocks test_core_loop test_golden test_hydraulic test_specimen test_axes test_axes_params test_params)
   foreach(variant "" "_asan_ubsan")
     add_executable(${t}${variant} ${CMAKE_CURRENT_LIST_DIR}/${t}.c)
     target_compile_options(${t}${variant} PRIVATE ${ILCRIG_C_WARNINGS})

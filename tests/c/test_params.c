@@ -76,14 +76,27 @@ static void test_table_flags(void **state)
 {
     (void)state;
     /* the shared-only keys, and a sample of the per-axis ones */
-    static const char *const shared[] = { "rate_hz", "model_substeps", "axes",
-                                          "target.heartbeat_timeout_ms", "target.bus_bitrate" };
+    static const char *const shared[] = { "rate_hz",
+                                          "model_substeps",
+                                          "axes",
+                                          "target.heartbeat_timeout_ms",
+                                          "target.bus_bitrate",
+                                          "specimen.body_kg",
+                                          "specimen.pitch_kgm2",
+                                          "specimen.roll_kgm2",
+                                          "specimen.accel_resolution_m_s2",
+                                          "specimen.accel_noise_m_s2_rms",
+                                          "specimen.accel_seed",
+                                          "limits.warp_mm" };
     static const char *const per_axis[] = {
         "controller.kp",         "valve.rated_flow_l_min",
         "hydraulics.supply_bar", "actuator.stroke_mm",
         "friction.coulomb_n",    "oil_column.frequency_hz",
         "specimen.spring_n_mm",  "sensor.seed",
         "load_cell.capacity_kn", "limits.velocity_mm_s",
+        "specimen.x_m",          "specimen.y_m",
+        "specimen.unsprung_kg",  "specimen.tyre_n_mm",
+        "limits.warp_weight",
     };
     for (size_t i = 0; i < sizeof shared / sizeof shared[0]; ++i) {
         const int id = rig_params_find(shared[i]);
@@ -95,7 +108,8 @@ static void test_table_flags(void **state)
         assert_true(id >= 0);
         assert_int_equal(rig_param_table[id].flags & RIG_PF_AXIS, RIG_PF_AXIS);
     }
-    /* every key of a per-axis group has the flag, no other has it */
+    /* every key of a per-axis group has the flag, no other has it (but the
+     * coupled specimen's body and sensors and the warp bound, shared) */
     static const char *const groups[] = { "controller.", "valve.",      "hydraulics.", "actuator.",
                                           "friction.",   "oil_column.", "specimen.",   "sensor.",
                                           "load_cell.",  "limits." };
@@ -103,6 +117,9 @@ static void test_table_flags(void **state)
         int in_group = 0;
         for (size_t g = 0; g < sizeof groups / sizeof groups[0]; ++g) {
             in_group |= strncmp(rig_param_table[i].key, groups[g], strlen(groups[g])) == 0;
+        }
+        for (size_t k = 5; k < sizeof shared / sizeof shared[0]; ++k) {
+            in_group &= strcmp(rig_param_table[i].key, shared[k]) != 0;
         }
         assert_int_equal((rig_param_table[i].flags & RIG_PF_AXIS) != 0u, in_group);
     }

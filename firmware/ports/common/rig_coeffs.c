@@ -76,9 +76,7 @@ static int scaled(double value, int32_t *m, uint8_t *shift)
     return -1;
 }
 
-/* The sensor noise coefficient (rig_sensor.h) of an rms in the value's unit,
- * for a value with `frac` fraction bits. */
-static int32_t noise_coef(double rms, int frac)
+int32_t rig_sensor_noise_coef(double rms, int frac)
 {
     return (int32_t)nearbyint(ldexp(rms, frac) / ((double)RIG_SENSOR_SUM_SD_MILLI / 1000.0) *
                               16777216.0);
@@ -425,14 +423,14 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
         c->sensor.lsb = lsb < 1.0 ? 1 : (int32_t)lsb;
     }
     c->sensor.origin = q16(stroke / 2.0);
-    c->sensor.noise_coef_q24 = noise_coef(v[RIG_P_SENSOR_NOISE] * 1e-3, 16);
+    c->sensor.noise_coef_q24 = rig_sensor_noise_coef(v[RIG_P_SENSOR_NOISE] * 1e-3, 16);
     c->sensor.seed = (uint32_t)v[RIG_P_SENSOR_SEED];
     if (v[RIG_P_LC_CAP] > 0.0) {
         const double lsb = nearbyint(v[RIG_P_LC_RES] * 256.0);
         c->load_cell_on = 1u;
         c->load_cell.lsb = (v[RIG_P_LC_RES] > 0.0 && lsb < 1.0) ? 1 : (int32_t)lsb;
         c->load_cell.full_scale = qn(v[RIG_P_LC_CAP] * 1000.0, 8);
-        c->load_cell.noise_coef_q24 = noise_coef(v[RIG_P_LC_NOISE], 8);
+        c->load_cell.noise_coef_q24 = rig_sensor_noise_coef(v[RIG_P_LC_NOISE], 8);
         c->load_cell.seed = (uint32_t)v[RIG_P_LC_SEED];
     }
 

@@ -17,6 +17,10 @@
  * with a message naming the key (and its line). */
 int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size_t errlen);
 
+/* The sensor noise coefficient (rig_sensor.h noise_coef_q24) of an rms in
+ * the value's unit, for a value with `frac` fraction bits. */
+int32_t rig_sensor_noise_coef(double rms, int frac);
+
 /* The coefficients as a C header defining `static const rig_coeffs_t <name>`. */
 void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name);
 

@@ -27,8 +27,10 @@
 #include <stddef.h>
 #include <stdio.h>
 
-#include "rig_busload.h" /* the bus-load rule of target.bus_bitrate */
-#include "rig_ranges.h"  /* ranges shared with the parameter protocol */
+#include "rig_busload.h"  /* the bus-load rule of target.bus_bitrate */
+#include "rig_ranges.h"   /* ranges shared with the parameter protocol */
+#include "rig_specimen.h" /* RIG_SPECIMEN_DAMPER_MAX_N_S_M */
+#include "rig_warp.h"     /* the warp weights' bound */
 
 /* flags of a table entry */
 #define RIG_PF_INT      1u /* value must be an integer */
@@ -44,6 +46,9 @@
 
 /* Nano units of rig_ranges.h (the wire's gains) -> engineering units. */
 #define RIG_PP_NANO(n) ((double)(n) / 1e9)
+
+/* The warp weight's bound of rig_warp.h (Q8.24) as a number. */
+#define RIG_PP_WARP_W_MAX ((double)RIG_WARP_WEIGHT_MAX_Q24 / 16777216.0)
 
 /* X(id, key, unit, default, min, max, flags, help). A range shared with the
  * parameter protocol comes from rig_ranges.h / rig_config.h, never a literal. */
@@ -85,11 +90,21 @@
     X(FRIC_BAND, "friction.smoothing_mm_s", "mm/s", 1, 0.01, 100, RIG_PF_AXIS, "friction ramps through zero over +-this velocity (smoothed Coulomb)") \
     X(OIL_HZ, "oil_column.frequency_hz", "Hz", 0, 20, 2000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "oil-column resonance; 0 = rigid (the paper's model); linear actuator only") \
     X(OIL_ZETA, "oil_column.damping", "-", 0.1, 0.01, 2, RIG_PF_AXIS, "oil-column damping ratio") \
-    X(SPEC_COMP, "specimen.compression_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in compression (v > 0); 0 with rebound 0 = no specimen") \
-    X(SPEC_REB, "specimen.rebound_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in rebound (v < 0)") \
-    X(SPEC_KNEE, "specimen.blowoff_mm_s", "mm/s", 0, 10, 10000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "blow-off knee velocity; 0 = no knee") \
+    X(SPEC_COMP, "specimen.compression_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in compression (v > 0); 0 with rebound 0 = no specimen. With specimen.body_kg > 0: the corner's damper (suspension or beam end, platen or wheel towards the body = compression, at most " RIG_PP_XSTR(RIG_SPECIMEN_DAMPER_MAX_N_S_M) "), and the axis has no specimen of its own") \
+    X(SPEC_REB, "specimen.rebound_n_s_m", "N*s/m", 0, 0, 100000, RIG_PF_AXIS, "specimen damping in rebound (v < 0); with specimen.body_kg > 0 the corner's") \
+    X(SPEC_KNEE, "specimen.blowoff_mm_s", "mm/s", 0, 10, 10000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "blow-off knee velocity; 0 = no knee; with specimen.body_kg > 0 the corner damper's") \
     X(SPEC_RATIO, "specimen.blowoff_ratio", "-", 0.3, 0, 1, RIG_PF_AXIS, "damping slope above the knee / below it") \
-    X(SPEC_SPRING, "specimen.spring_n_mm", "N/mm", 0, 0, 10000, RIG_PF_AXIS, "specimen spring rate, force -k x about mid-stroke (hydraulic actuator)") \
+    X(SPEC_SPRING, "specimen.spring_n_mm", "N/mm", 0, 0, 10000, RIG_PF_AXIS, "specimen spring rate, force -k x about mid-stroke (hydraulic actuator); with specimen.body_kg > 0 the corner's spring (suspension or beam end, > 0 on every axis), on any actuator") \
+    X(BODY_KG, "specimen.body_kg", "kg", 0, 1, 10000, RIG_PF_ZERO_OFF, "coupled specimen: a rigid body on the axes (a beam on 2, a car on 4), its mass; 0 = none (each axis has its own specimen.* or none)") \
+    X(PITCH_KGM2, "specimen.pitch_kgm2", "kg*m^2", 0, 1, 100000, RIG_PF_ZERO_OFF, "coupled specimen: pitch inertia about the centre of mass (needed, > 0, with specimen.body_kg)") \
+    X(ROLL_KGM2, "specimen.roll_kgm2", "kg*m^2", 0, 1, 100000, RIG_PF_ZERO_OFF, "coupled specimen: roll inertia about the centre of mass; 0 = no roll (a beam: every specimen.y_m 0)") \
+    X(SPEC_X, "specimen.x_m", "m", 0, -5, 5, RIG_PF_AXIS, "coupled specimen: the corner's lever arm forwards from the body's centre of mass; every axis gives its own axisN.specimen.x_m") \
+    X(SPEC_Y, "specimen.y_m", "m", 0, -5, 5, RIG_PF_AXIS, "coupled specimen: the corner's lever arm to the left of the body's centre of mass (with roll only)") \
+    X(UNSPRUNG_KG, "specimen.unsprung_kg", "kg", 0, 1, 1000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "coupled specimen: the wheel's (unsprung) mass of a car corner, on its tyre; 0 = beam corner (spring and damper straight onto the platen); all corners alike") \
+    X(TYRE_N_MM, "specimen.tyre_n_mm", "N/mm", 0, 1, 10000, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "coupled specimen: tyre stiffness of a car corner (it lifts off the platen); 0 = none (a beam corner)") \
+    X(ACC_RES, "specimen.accel_resolution_m_s2", "m/s^2", 0.002, 0, 10, 0, "coupled specimen: quantisation step of each corner's remote accelerometer (spindle or beam end); 0 = none") \
+    X(ACC_NOISE, "specimen.accel_noise_m_s2_rms", "m/s^2", 0.02, 0, 100, 0, "coupled specimen: white noise rms of each corner's accelerometer (the host's _fourposter.NOISE_M_S2); 0 = none") \
+    X(ACC_SEED, "specimen.accel_seed", "-", 2, 0, 4294967295.0, RIG_PF_INT, "coupled specimen: noise seed of the accelerometers, axis N's is this + N - 1") \
     X(SENSOR_BITS, "sensor.bits", "-", 16, 8, 24, RIG_PF_INT | RIG_PF_ZERO_OFF | RIG_PF_AXIS, "LVDT quantisation over the full stroke; 0 = off") \
     X(SENSOR_NOISE, "sensor.noise_um_rms", "um", 1, 0, 1000, RIG_PF_AXIS, "LVDT white noise rms") \
     X(SENSOR_SEED, "sensor.seed", "-", 0, 0, 4294967295.0, RIG_PF_INT | RIG_PF_AXIS, "seed of the deterministic noise") \
@@ -100,6 +115,8 @@
     X(LIM_STROKE, "limits.stroke_mm", "mm", 0, RIG_LIMIT_STROKE_MM_MIN, RIG_HARD_STROKE_MM, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "software stroke limit (total); 0 = actuator.stroke_mm") \
     X(LIM_VEL, "limits.velocity_mm_s", "mm/s", 0, RIG_LIMIT_VELOCITY_MM_S_MIN, RIG_HARD_VELOCITY_MM_S, RIG_PF_ZERO_OFF | RIG_PF_AXIS, "software limit on drive steps; 0 = 2 x actuator.max_velocity_mm_s (within the hard limit)") \
     X(LIM_ACC, "limits.acceleration_mm_s2", "mm/s^2", 10000000, RIG_LIMIT_ACCEL_MM_S2_MIN, RIG_HARD_ACCEL_MM_S2, RIG_PF_AXIS, "software acceleration limit") \
+    X(WARP_MM, "limits.warp_mm", "mm", 0, 0.001, RIG_HARD_STROKE_MM, RIG_PF_ZERO_OFF, "warp limit on the position references of 2 or more axes: the magnitude of their sum weighted by limits.warp_weight (rig_warp.h); 0 = off") \
+    X(WARP_W, "limits.warp_weight", "-", 0, -RIG_PP_WARP_W_MAX, RIG_PP_WARP_W_MAX, RIG_PF_AXIS, "the axis's weight in the warp (four-poster twist: 1, -1, -1, 1); with limits.warp_mm only") \
     X(HEARTBEAT_MS, "target.heartbeat_timeout_ms", "ms", 100, RIG_HEARTBEAT_TIMEOUT_MS_MIN, RIG_HEARTBEAT_TIMEOUT_MS_MAX, RIG_PF_INT, "host silence that triggers the safe ramp") \
     X(BUS_BITRATE, "target.bus_bitrate", "bit/s", 0, RIG_BUSLOAD_BITRATE_MIN, RIG_BUSLOAD_BITRATE_MAX, RIG_PF_INT | RIG_PF_ZERO_OFF, "CAN bit rate of the target's bus: a rate or stream whose worst-case bus load is above " RIG_PP_XSTR(RIG_BUSLOAD_MAX_PERCENT) " % of it is refused; 0 = not checked")
 /* clang-format on */

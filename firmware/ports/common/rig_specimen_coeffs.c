@@ -236,9 +236,10 @@ static int check(const rig_specimen_phys_t *p, char *err, size_t errlen)
                                    "(<= 1000 kg)",
                                    i + 1u);
         }
-        if (!(p->compression_n_s_m[i] >= 0.0) || !(p->rebound_n_s_m[i] >= 0.0) || !(c <= 16000.0)) {
-            return rig_params_fail(err, errlen, "specimen corner %u: damper 0..16000 N s/m",
-                                   i + 1u);
+        if (!(p->compression_n_s_m[i] >= 0.0) || !(p->rebound_n_s_m[i] >= 0.0) ||
+            !(c <= (double)RIG_SPECIMEN_DAMPER_MAX_N_S_M)) {
+            return rig_params_fail(err, errlen, "specimen corner %u: damper 0..%d N s/m", i + 1u,
+                                   RIG_SPECIMEN_DAMPER_MAX_N_S_M);
         }
         if (!(p->knee_mm_s[i] >= 0.0 && p->knee_mm_s[i] < 32768.0) ||
             (p->knee_mm_s[i] > 0.0 && !(p->ratio[i] > 0.0 && p->ratio[i] <= 1.0))) {
