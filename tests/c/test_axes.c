@@ -1,6 +1,7 @@
 /* CMocka tests of N axes at one tick (rig_axes.h): without a coupled
  * specimen every axis is rig_loop_step bit for bit (one axis is today's rig);
- * with the host's car (MIDSIZE) on four linear.ini platens, the car rests at
+ * with the host's car (MIDSIZE) on four linear.ini platens
+ * (hil/plants/four-poster.ini, quiet sensors), the car rests at
  * its equilibrium untouched, a raised corner loads itself and its diagonal
  * and unloads the other two (the platen forces sum to 0 once it settles), and
  * driving one platen moves every other corner's remote sensor while those
@@ -15,9 +16,9 @@
 #include <cmocka.h>
 
 #include "rig_axes.h"
+#include "rig_axes_coeffs.h"
 #include "rig_coeffs.h"
 #include "rig_params.h"
-#include "specimens.h"
 
 #define Q16 65536.0
 #define PI  3.14159265358979323846
@@ -105,24 +106,69 @@ static void test_uncoupled_axes_are_the_loop(void **state)
     }
 }
 
-/* MIDSIZE on four linear.ini platens (2 substeps each, the specimen's too),
- * their LVDTs without noise */
-static void four_poster(rig_axes_coeffs_t *c)
+/* MIDSIZE on four linear.ini platens (2 substeps each, the specimen's too):
+ * hil/plants/four-poster.ini through the N-axis conversion, quiet (the LVDTs'
+ * and the accelerometers' noise and quantisation off) */
+static void four_poster_as(rig_axes_coeffs_t *c, int accel_on)
 {
-    const rig_specimen_phys_t car4 = car();
-    char err[256];
-    unsigned substeps = 0u;
-    c->n = 4u;
-    c->coupled = 1u;
-    for (unsigned a = 0u; a < 4u; ++a) {
-        load_as(ILCRIG_SOURCE_DIR "/hil/plants/linear.ini", 1, &c->axis[a]);
-    }
-    if (rig_specimen_to_coeffs(&car4, 1000.0, c->axis[0].substeps, &c->spec, &substeps, err,
-                               sizeof err) != 0) {
+    static rig_params_t p;
+    char err[RIG_PARAMS_ERR_LEN];
+    if (rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err, sizeof err) !=
+        0) {
         fail_msg("%s", err);
     }
-    assert_int_equal(substeps, c->axis[0].substeps);
+    p.v[RIG_P_SENSOR_BITS] = 0.0;
+    p.v[RIG_P_SENSOR_NOISE] = 0.0;
+    if (!accel_on) {
+        p.v[RIG_P_ACC_RES] = 0.0;
+        p.v[RIG_P_ACC_NOISE] = 0.0;
+    }
+    if (rig_params_to_axes(&p, c, err, sizeof err) != 0) {
+        fail_msg("%s", err);
+    }
+    assert_int_equal(c->n, 4u);
+    assert_int_equal(c->coupled, 1u);
+    assert_int_equal(c->axis[0].substeps, 2u);
     assert_int_equal(rig_axes_check(c), RIG_OK);
+}
+
+static void four_poster(rig_axes_coeffs_t *c)
+{
+    four_poster_as(c, 0);
+}
+
+/* the accelerometers as the plant file has them (0.02 m/s^2 rms, 2 mm/s^2
+ * steps): at rest each reads its noise only, quantised, independent per
+ * corner, and the noise does not reach the car or the platens */
+static void test_accelerometers_read_noise_at_rest(void **state)
+{
+    (void)state;
+    static rig_axes_coeffs_t c;
+    static rig_axes_t m;
+    four_poster_as(&c, 1);
+    rig_axes_init(&m, &c);
+    const int32_t zero[4] = { 0, 0, 0, 0 };
+    const uint32_t ticks = 4000u;
+    double acc2[4] = { 0 }, cross = 0.0;
+    for (uint32_t k = 0u; k < ticks; ++k) {
+        rig_axes_out_t out;
+        rig_axes_step(&m, k, zero, &out);
+        for (unsigned a = 0u; a < 4u; ++a) {
+            assert_int_equal(out.accel_q16[a] % 131, 0); /* 0.002 m/s^2 = 131 LSB */
+            assert_int_equal(out.f_platen_q8[a], 0);
+            assert_int_equal(out.axis[a].true_pos_mm_q16, 0);
+            const double g = out.accel_q16[a] / Q16;
+            acc2[a] += g * g;
+        }
+        cross += (out.accel_q16[0] / Q16) * (out.accel_q16[1] / Q16);
+    }
+    for (unsigned a = 0u; a < 4u; ++a) {
+        const double rms = sqrt(acc2[a] / ticks);
+        printf("corner %u at rest: accelerometer rms %.4f m/s^2\n", a + 1u, rms);
+        assert_true(fabs(rms - 0.02) < 0.002);
+    }
+    /* seeds per axis: corners 1 and 2 uncorrelated */
+    assert_true(fabs(cross / sqrt(acc2[0] * acc2[1])) < 0.1);
 }
 
 static void test_check_refuses_a_mismatch(void **state)
@@ -230,6 +276,7 @@ int main(void)
         cmocka_unit_test(test_uncoupled_axes_are_the_loop),
         cmocka_unit_test(test_check_refuses_a_mismatch),
         cmocka_unit_test(test_car_at_rest_stays_at_rest),
+        cmocka_unit_test(test_accelerometers_read_noise_at_rest),
         cmocka_unit_test(test_raised_corner_loads_its_diagonal),
         cmocka_unit_test(test_one_platen_moves_every_corner),
     };
