@@ -81,7 +81,7 @@ def test_dump_coefficients_is_the_board_header(tmp_path):
     core = ROOT / "firmware" / "core"
     srcs = [str(core / f"rig_{m}.c") for m in
             ("fixed", "pid", "valve", "hydraulic", "actuator", "sensor", "limits",
-             "loop", "busload")]
+             "loop", "busload", "specimen", "axes")]
     srcs += [str(p) for p in sorted((ROOT / "firmware" / "ports" / "common").glob("*.c"))
              if p.name != "rig_params.c"]
     exe = tmp_path / "check"
