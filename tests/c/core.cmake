@@ -58,11 +58,19 @@ target_compile_options(test_board_header PRIVATE ${ILCRIG_C_WARNINGS})
 target_link_libraries(test_board_header PRIVATE rig_params ${CMOCKA_LIB})
 add_test(NAME core.board_header_is_the_conversion COMMAND test_board_header ${RIG_TEST_PLANT})
 
-# rigsim's drive reader with one column per axis (ports/linux/rig_drive_csv.c).
-add_executable(test_drive_csv ${CMAKE_CURRENT_LIST_DIR}/test_drive_csv.c
-                              ${CMAKE_SOURCE_DIR}/firmware/ports/linux/rig_drive_csv.c)
-target_include_directories(test_drive_csv PRIVATE ${CMAKE_SOURCE_DIR}/firmware/ports/linux)
-target_compile_options(test_drive_csv PRIVATE ${ILCRIG_C_WARNINGS})
-target_compile_definitions(test_drive_csv PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(test_drive_csv PRIVATE rig_params ${CMOCKA_LIB} m)
-add_test(NAME core.test_drive_csv COMMAND test_drive_csv)
+# rigsim's drive reader with one column per axis (ports/linux/rig_drive_csv.c),
+# also with ASan+UBSan (its own copy of the reader; the core from rig_core).
+foreach(variant "" "_asan_ubsan")
+  add_executable(test_drive_csv${variant} ${CMAKE_CURRENT_LIST_DIR}/test_drive_csv.c
+                                          ${CMAKE_SOURCE_DIR}/firmware/ports/linux/rig_drive_csv.c)
+  target_include_directories(test_drive_csv${variant}
+                             PRIVATE ${CMAKE_SOURCE_DIR}/firmware/ports/linux)
+  target_compile_options(test_drive_csv${variant} PRIVATE ${ILCRIG_C_WARNINGS})
+  target_compile_definitions(test_drive_csv${variant} PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(test_drive_csv${variant} PRIVATE rig_params ${CMOCKA_LIB} m)
+  if(NOT variant STREQUAL "")
+    target_compile_options(test_drive_csv${variant} PRIVATE ${RIG_SAN_FLAGS} -O1)
+    target_link_options(test_drive_csv${variant} PRIVATE ${RIG_SAN_FLAGS})
+  endif()
+  add_test(NAME core.test_drive_csv${variant} COMMAND test_drive_csv${variant})
+endforeach()

@@ -44,7 +44,7 @@ static int read_text(const char *text, const rig_drive_csv_limits_t *l, rig_driv
 
 static void free_all(rig_drive_t d[])
 {
-    for (unsigned a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
+    for (unsigned a = 0u; a < 4u; ++a) {
         free(d[a].x);
     }
 }
@@ -77,7 +77,7 @@ static void expect_error(const char *text, const char *want)
     const rig_drive_csv_limits_t l = four();
     assert_int_equal(read_text(text, &l, d, err), -1);
     assert_string_equal(err, want);
-    for (unsigned a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
+    for (unsigned a = 0u; a < 4u; ++a) {
         assert_null(d[a].x); /* nothing left behind */
     }
 }
@@ -112,11 +112,35 @@ static void test_refusals_name_the_column(void **state)
                        "the limit +-20 mm (limits.warp_mm)");
 }
 
+/* One column into one rig_drive_t (rigsim's call): nothing beyond it is
+ * written, on success or on error (the ASan build of this test checks). */
+static void test_one_column_touches_one_entry(void **state)
+{
+    (void)state;
+    const rig_drive_csv_limits_t l = { 1u, { 100 * MM }, { 2 * MM }, { 0 }, 0 };
+    static const char *const texts[] = { "time_s,x_mm\n0,0\n0.001,1\n",
+                                         "time_s,x_mm\n0,0\n0.001,500\n" };
+    for (unsigned i = 0u; i < 2u; ++i) {
+        rig_drive_t *one = malloc(sizeof *one); /* a heap block of one: ASan sees any overrun */
+        char note[RIG_DRIVE_CSV_MSG_LEN], err[RIG_DRIVE_CSV_MSG_LEN];
+        assert_non_null(one);
+        FILE *f = fmemopen((void *)(uintptr_t)texts[i], strlen(texts[i]), "r");
+        const int rc = rig_drive_csv_read_n(f, "drive.csv", 1000.0, &l, one, note, sizeof note, err,
+                                            sizeof err);
+        fclose(f);
+        assert_int_equal(rc, i == 0u ? 0 : -1);
+        assert_int_equal(one->n, i == 0u ? 2u : 0u);
+        free(one->x);
+        free(one);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_four_columns),
         cmocka_unit_test(test_refusals_name_the_column),
+        cmocka_unit_test(test_one_column_touches_one_entry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

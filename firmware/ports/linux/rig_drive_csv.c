@@ -278,16 +278,16 @@ int rig_drive_csv_read_n(FILE *in, const char *src, double rate_hz,
     unsigned a;
     int rc = -1;
 
-    for (a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
-        d[a].x = NULL;
-        d[a].n = d[a].cap = 0u;
-        d[a].t0_s = 0.0;
-    }
     note[0] = '\0';
     if (cols < 1u || cols > RIG_DRIVE_CSV_COLUMNS_MAX) {
         msg(err, err_len, "%s: %u drive columns asked for, 1..%u supported", src, cols,
             RIG_DRIVE_CSV_COLUMNS_MAX);
-        goto out;
+        return -1; /* d is not touched: it may have fewer entries */
+    }
+    for (a = 0u; a < cols; ++a) {
+        d[a].x = NULL;
+        d[a].n = d[a].cap = 0u;
+        d[a].t0_s = 0.0;
     }
     n = read_line(in, &line, &cap, &nul);
     if (n < 0) {
@@ -465,7 +465,7 @@ int rig_drive_csv_read_n(FILE *in, const char *src, double rate_hz,
 out:
     free(line);
     if (rc != 0) {
-        for (a = 0u; a < RIG_DRIVE_CSV_COLUMNS_MAX; ++a) {
+        for (a = 0u; a < cols; ++a) {
             free(d[a].x);
             d[a].x = NULL;
             d[a].n = d[a].cap = 0u;

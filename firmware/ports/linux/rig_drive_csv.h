@@ -61,7 +61,8 @@ int rig_drive_csv_read(FILE *in, const char *src, double rate_hz, int32_t half_s
 
 /* The same for a drive of lim->n columns, `time_s,<name>_<unit>,...`, one
  * per axis in axis order, each with its own length unit; column a goes to
- * d[a] (d has RIG_DRIVE_CSV_COLUMNS_MAX entries; on error all are freed).
+ * d[a] (d has lim->n entries, no more are touched; on error all are
+ * freed).
  * Every sample within its axis's stroke, every step within its velocity
  * limit, and every row within the warp limit. With n = 1 it is
  * rig_drive_csv_read, messages included. */
