@@ -3,6 +3,9 @@
 
 #include "rig_actuator.h"
 
+/* rig_axes_step indexes the specimen's corners by axis */
+typedef char rig_axes_fit_the_corners[(RIG_MAX_AXES <= RIG_SPECIMEN_CORNERS) ? 1 : -1];
+
 rig_result_t rig_axes_check(const rig_axes_coeffs_t *c)
 {
     unsigned a;
@@ -10,7 +13,8 @@ rig_result_t rig_axes_check(const rig_axes_coeffs_t *c)
         return RIG_ERR_ARG;
     }
     if (c->coupled) {
-        if (c->spec.n != c->n) {
+        /* one corner per axis, and the specimen steps with the axes' h */
+        if (c->spec.n != c->n || c->spec.substeps != c->axis[0].substeps) {
             return RIG_ERR_ARG;
         }
         for (a = 1u; a < c->n; ++a) {

@@ -5,9 +5,9 @@
  * change per tick) mm/tick Q32.32, decelerations mm/tick^2 Q32.32. Bounds:
  * |pos| <= the software half stroke <= 2^9 mm (2^41 in Q32.32), |step| <=
  * the velocity limit's step (<= 40 mm/tick, < 2^38), so every sum below fits
- * int64 with room; tick counts are < 2^31 (a step of 2^38 at 1 LSB/tick^2
- * would need 2^38 ticks, so `rig_ramps_start` takes the decelerations >= 1
- * and the caller's limits keep T within int64: T <= 2^38).
+ * int64 with room. Tick counts are int64: T = ceil(|s0| / a) <= 2^38 (a step
+ * of 2^38 at the smallest deceleration, 1 LSB/tick^2), and the Bresenham sums
+ * stay below 2 T < 2^39.
  *
  * The rule. Axis a starts with step s0_a and may decelerate by at most a_a
  * per tick. Alone it would stop after T_a = ceil(|s0_a| / a_a) ticks. All

@@ -45,7 +45,7 @@
  *                        x theta: Q3.28 * Q16.16 < 2^61, >> 28 -> mm Q16.16;
  *                        z_b,i and zdot_b,i saturated to int32
  *   k_q16, kt_q16        corner spring, tyre: N/mm Q16.16, <= 10^4 N/mm (< 2^30);
- *                        k * (difference of two int32 < 2^31) < 2^61, >> 20
+ *                        k * (difference of two int32 < 2^32) < 2^62, >> 20
  *                        -> N Q20.12
  *   damper[i]            rig_damper.h, c <= 16 N/(mm/s) (c_q16 <= 2^20); the
  *                        relative velocity saturated to +-2^28 (4.1 m/s), so
@@ -103,6 +103,7 @@ typedef struct rig_specimen_coeffs {
     uint8_t az_shift, ath_shift, aph_shift, au_shift[RIG_SPECIMEN_CORNERS];
     int32_t h_m;
     uint8_t h_shift;
+    uint8_t substeps; /* per tick: h = 1/(rate substeps), the axes' own count */
 } rig_specimen_coeffs_t;
 
 typedef struct rig_specimen {

@@ -65,7 +65,9 @@ static void assert_same_out(const rig_loop_out_t *a, const rig_loop_out_t *b)
     assert_int_equal(a->force_n_q8, b->force_n_q8);
 }
 
-/* uncoupled: axis a of rig_axes_step is rig_loop_step on its own plant */
+/* uncoupled: axis a of rig_axes_step is rig_loop_step on its own plant (the
+ * uncoupled path is N calls of it: this pins the axis indexing, each axis
+ * on its own coefficients and state) */
 static void test_uncoupled_axes_are_the_loop(void **state)
 {
     (void)state;
@@ -104,6 +106,45 @@ static void test_uncoupled_axes_are_the_loop(void **state)
             }
         }
     }
+}
+
+/* The coupled path (begin, substeps with the specimen between them, finish)
+ * against rig_loop_step: with the specimen's springs, dampers and tyres at 0
+ * its forces on the platens are 0, so each axis must be its own loop bit for
+ * bit; that holds only if the coupled path runs the same parts in the same
+ * order as the step. */
+static void four_poster_as(rig_axes_coeffs_t *c, int accel_on);
+static void test_coupled_path_is_the_loop_without_forces(void **state)
+{
+    (void)state;
+    static rig_axes_coeffs_t c;
+    static rig_axes_t m;
+    static rig_loop_t alone[4];
+    four_poster_as(&c, 0);
+    for (unsigned a = 0u; a < 4u; ++a) {
+        c.spec.k_q16[a] = 0;
+        c.spec.kt_q16[a] = 0;
+        c.spec.damper[a].c_q16[0] = c.spec.damper[a].c_q16[1] = 0;
+        rig_loop_init(&alone[a], &c.axis[a]);
+    }
+    rig_axes_init(&m, &c);
+    int64_t moved = 0;
+    for (uint32_t k = 0u; k < 3000u; ++k) {
+        int32_t ref[4];
+        rig_axes_out_t out;
+        for (unsigned a = 0u; a < 4u; ++a) {
+            ref[a] = ref_at(a, k, 5.0);
+        }
+        rig_axes_step(&m, k, ref, &out);
+        for (unsigned a = 0u; a < 4u; ++a) {
+            rig_loop_out_t o;
+            rig_loop_step(&alone[a], k, ref[a], &o);
+            assert_same_out(&out.axis[a], &o);
+            assert_int_equal(out.f_platen_q8[a], 0);
+            moved += o.true_pos_mm_q16 != 0;
+        }
+    }
+    assert_true(moved > 10000); /* the platens did move */
 }
 
 /* MIDSIZE on four linear.ini platens (2 substeps each, the specimen's too):
@@ -181,6 +222,9 @@ static void test_check_refuses_a_mismatch(void **state)
     four_poster(&c);
     c.axis[2].substeps = 3u;
     assert_int_equal(rig_axes_check(&c), RIG_ERR_ARG);
+    four_poster(&c);
+    c.spec.substeps = 3u; /* the body at another h than the platens */
+    assert_int_equal(rig_axes_check(&c), RIG_ERR_ARG);
     c.n = 0u;
     assert_int_equal(rig_axes_check(&c), RIG_ERR_ARG);
 }
@@ -230,10 +274,16 @@ static void test_raised_corner_loads_its_diagonal(void **state)
     assert_true(fabs(f[0] + f[1] + f[2] + f[3]) < 1.0);
     /* the platen got there, short by the P loop's load error: with v = vmax u
      * + 1000 tau F / M at rest, e = 1000 tau |F| / (M vmax kp) = 26 um for 55 N */
+    static rig_params_t p;
+    char err[RIG_PARAMS_ERR_LEN];
+    assert_int_equal(
+        rig_params_load(&p, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err, sizeof err), 0);
+    const double tau_s = p.v[RIG_P_TAU_MS] * 1e-3, mass_kg = p.v[RIG_P_MASS_KG];
     const double short_mm = 10.0 - out.axis[0].true_pos_mm_q16 / Q16;
-    const double want_mm = 1000.0 * 0.3e-3 * fabs(f[0]) / (50.0 * 4500.0 * 0.0028);
-    printf("platen 1 short of 10 mm by %.4f mm (P loop under load: %.4f mm)\n", short_mm, want_mm);
-    assert_true(fabs(short_mm - want_mm) < 0.2 * want_mm);
+    const double want_mm =
+        1000.0 * tau_s * fabs(f[0]) / (mass_kg * p.v[RIG_P_VMAX] * p.v[RIG_P_KP]);
+    printf("platen 1 short of 10 mm by %.5f mm (P loop under load: %.5f mm)\n", short_mm, want_mm);
+    assert_true(fabs(short_mm - want_mm) < 0.01 * want_mm);
 }
 
 static void test_one_platen_moves_every_corner(void **state)
@@ -274,6 +324,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_uncoupled_axes_are_the_loop),
+        cmocka_unit_test(test_coupled_path_is_the_loop_without_forces),
         cmocka_unit_test(test_check_refuses_a_mismatch),
         cmocka_unit_test(test_car_at_rest_stays_at_rest),
         cmocka_unit_test(test_accelerometers_read_noise_at_rest),

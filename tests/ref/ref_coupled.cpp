@@ -286,7 +286,7 @@ void dynamics()
         s.step(static_cast<double>(k) * h, h, held);
         drift = std::max(drift, std::fabs(energy(s.state) / e0 - 1));
     }
-    check(drift < 1e-7, "car, no damping: energy drift over 5 s", drift, 1e-7);
+    check(drift < 1e-10, "car, no damping: energy drift over 5 s", drift, 1e-10);
 
     // a 40 mm drop of platen 1, a half-cosine over 20 ms (about 100 m/s^2
     // peak: more than g plus the suspension can give the wheel) lifts it off;
@@ -309,8 +309,10 @@ void dynamics()
         }
         const double ms = static_cast<double>(lifted) * h * 1e3;
         if (dur < 0.1) {
-            check(ms > 1 && ms < 200, "car: 40 mm drop in 20 ms, corner 1 off the platen, ms", ms,
-                  10);
+            /* the platen falls away faster than g plus the spring can follow
+             * for the whole 20 ms half-cosine, and the wheel lands at its end */
+            check(ms > 15 && ms < 25, "car: 40 mm drop in 20 ms, corner 1 off the platen, ms", ms,
+                  20);
         } else {
             check(ms == 0, "car: 40 mm drop in 400 ms, corner 1 off the platen, ms", ms, 0);
         }

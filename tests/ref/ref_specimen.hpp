@@ -249,7 +249,7 @@ inline std::vector<bool> Specimen::lifted(double t, const Platens &platens) cons
     for (int i = 0; b_.car() && i < n; ++i) {
         const Corner &c = b_.corner[static_cast<size_t>(i)];
         out[static_cast<size_t>(i)] =
-            c.tyre_n_m * (p(i) - state(3 + i)) < -f0_[static_cast<size_t>(i)];
+            c.tyre_n_m * (p(i) - state(3 + i)) <= -f0_[static_cast<size_t>(i)]; /* as the core */
     }
     (void)d;
     return out;

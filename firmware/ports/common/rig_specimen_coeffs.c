@@ -314,6 +314,7 @@ int rig_specimen_to_coeffs(const rig_specimen_phys_t *p, double rate_hz, unsigne
     if (bad) {
         return rig_params_fail(err, errlen, "specimen: a gain out of its fixed-point range");
     }
+    c->substeps = (uint8_t)s;
     *substeps = s;
     return 0;
 }
