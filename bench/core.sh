@@ -6,7 +6,9 @@
 #    feature of the hydraulic rig on (bench/core/all-physics.ini: orifice-law
 #    valve with lap, chambers, leakage, friction, damper, spring, load cell,
 #    at the substeps its oil column needs; goal <= 2500 Ir/tick), and of the
-#    default rig (hil/plants/default.ini, 20 substeps at 1 kHz; no goal);
+#    default rig (hil/plants/default.ini, 20 substeps at 1 kHz; no goal), and
+#    of rig_axes_step on the four-poster (hil/plants/four-poster.ini: four
+#    linear platens and the car; no goal);
 #  - text/data/bss of the Cortex-M4 soft-float build of the loop's modules
 #    (arm-none-eabi-size), and of all of firmware/core.
 # Usage: bench/core.sh [BUILD_DIR]   (default build/, made by `make`)
@@ -17,19 +19,22 @@ ticks=20000
 [ -x "$build/bench_core" ] || { echo "bench/core.sh: $build/bench_core missing; run make" >&2; exit 1; }
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-ir_per_tick() { # PLANT GOAL
+ir_per_tick() { # PLANT GOAL [FUNCTION]
+  local fn=${3:-rig_loop_step}
   "$build/bench_core" "$1" 10 >/dev/null
-  valgrind --tool=callgrind --callgrind-out-file="$out/cg" --toggle-collect=rig_loop_step \
+  valgrind --tool=callgrind --callgrind-out-file="$out/cg" --toggle-collect="$fn" \
     "$build/bench_core" "$1" $ticks >"$out/stdout" 2>"$out/log"
   ir=$(callgrind_annotate "$out/cg" 2>/dev/null | awk '/PROGRAM TOTALS/ && !done {gsub(",","",$1); print $1; done=1}')
   local goal=${2:+goal <= $2}
-  echo "rig_loop_step, $1: $ir Ir over $ticks ticks = $((ir / ticks)) Ir/tick; ${goal:-no goal}"
+  echo "$fn, $1: $ir Ir over $ticks ticks = $((ir / ticks)) Ir/tick; ${goal:-no goal}"
   echo "  ($(cat "$out/stdout"); x86-64 $(cc --version | head -1),"\
        "$(grep -m1 CMAKE_BUILD_TYPE:STRING "$build/CMakeCache.txt" | cut -d= -f2) build)"
 }
 ir_per_tick bench/core/all-features.ini 1000
 ir_per_tick bench/core/all-physics.ini 2500
 ir_per_tick hil/plants/default.ini ""  # the default rig: no goal, a figure
+# the four-poster: 4 linear platens and the 7-DOF car with its accelerometers
+ir_per_tick hil/plants/four-poster.ini "" rig_axes_step
 
 flags=(-std=c99 -mcpu=cortex-m4 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections -DNDEBUG)
 loop=(rig_fixed rig_pid rig_valve rig_actuator rig_hydraulic rig_sensor rig_limits
