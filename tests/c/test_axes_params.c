@@ -272,7 +272,7 @@ static void test_errors_name_key_and_line(void **state)
                  "above model_substeps's 16");
     /* an axis's own keys: rig_params_to_coeffs's message */
     expect_error(BEAM "axis2.friction.coulomb_n = 10\n",
-                 "t.ini:7: friction.coulomb_n: only the hydraulic actuator has it (set "
+                 "t.ini:7: axis2.friction.coulomb_n: only the hydraulic actuator has it (set "
                  "valve.rated_flow_l_min)");
 }
 

@@ -310,10 +310,18 @@ static void test_single_axis_programs(void **state)
     parse_ok(&q, "rate_hz = 2000\n");
     assert_int_equal(rig_single_axis_coeffs(&q, &b, err, sizeof err), 0);
     assert_true(b.gains.kp_n != a.gains.kp_n);
-    /* a conversion error names the override's line */
+    /* a conversion error names the override's line and key as written */
     parse_ok(&p, "axis1.friction.coulomb_n = 10\n");
     assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
+    assert_non_null(
+        strstr(err, "plant.ini:1: axis1.friction.coulomb_n: only the hydraulic actuator"));
+    parse_ok(&p, "friction.coulomb_n = 10\n");
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
     assert_non_null(strstr(err, "plant.ini:1: friction.coulomb_n: only the hydraulic actuator"));
+    parse_ok(&p, "\naxis1.limits.stroke_mm = 300\n");
+    assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
+    assert_string_equal(
+        err, "plant.ini:2: axis1.limits.stroke_mm: above the plant's actuator.stroke_mm");
     /* more than one axis: refused, naming the line of `axes` */
     parse_ok(&p, "rate_hz = 1000\n\naxes = 4\naxis4.controller.kp = 0.001\n");
     assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);

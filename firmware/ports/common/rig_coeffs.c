@@ -95,36 +95,35 @@ static int no_effect(const rig_params_t *p, int hyd, char *err, size_t errlen)
     static const rig_param_id_t linear_only[] = { RIG_P_TAU_MS, RIG_P_OIL_HZ, RIG_P_OIL_ZETA };
     static const rig_param_id_t load_cell_only[] = { RIG_P_LC_RES, RIG_P_LC_NOISE, RIG_P_LC_SEED };
     const char *src = p->source ? p->source : "plant";
-    const char *rated = rig_param_table[RIG_P_RATED_FLOW].key;
+    const char *rated = rig_params_key(p, RIG_P_RATED_FLOW);
     for (size_t i = 0; !hyd && i < sizeof hyd_only / sizeof hyd_only[0]; ++i) {
         if (p->line[hyd_only[i]] != 0u) {
             return rig_params_fail(err, errlen,
                                    "%s:%u: %s: only the hydraulic actuator has it (set %s)", src,
-                                   p->line[hyd_only[i]], rig_param_table[hyd_only[i]].key, rated);
+                                   p->line[hyd_only[i]], rig_params_key(p, hyd_only[i]), rated);
         }
     }
     if (!hyd && p->v[RIG_P_VMAX] == 0.0) {
         return rig_params_fail(err, errlen,
                                "%s:%u: %s: 0 (the orifice law's) needs the hydraulic actuator "
                                "(set %s)",
-                               src, p->line[RIG_P_VMAX], rig_param_table[RIG_P_VMAX].key, rated);
+                               src, p->line[RIG_P_VMAX], rig_params_key(p, RIG_P_VMAX), rated);
     }
     for (size_t i = 0; hyd && i < sizeof linear_only / sizeof linear_only[0]; ++i) {
         if (p->line[linear_only[i]] != 0u) {
             return rig_params_fail(err, errlen,
                                    "%s:%u: %s: the hydraulic actuator (%s > 0) has no use for it "
                                    "(its oil column follows from the chambers)",
-                                   src, p->line[linear_only[i]],
-                                   rig_param_table[linear_only[i]].key, rated);
+                                   src, p->line[linear_only[i]], rig_params_key(p, linear_only[i]),
+                                   rated);
         }
     }
     for (size_t i = 0;
          p->v[RIG_P_LC_CAP] == 0.0 && i < sizeof load_cell_only / sizeof load_cell_only[0]; ++i) {
         if (p->line[load_cell_only[i]] != 0u) {
             return rig_params_fail(err, errlen, "%s:%u: %s: there is no load cell (set %s)", src,
-                                   p->line[load_cell_only[i]],
-                                   rig_param_table[load_cell_only[i]].key,
-                                   rig_param_table[RIG_P_LC_CAP].key);
+                                   p->line[load_cell_only[i]], rig_params_key(p, load_cell_only[i]),
+                                   rig_params_key(p, RIG_P_LC_CAP));
         }
     }
     return 0;
@@ -162,23 +161,23 @@ static int hyd_coeffs(const rig_params_t *p, const rig_hyd_phys_t *ph, double h,
             err, errlen,
             "%s:%u: %s: the valve is too large for the piston: a fully open land moves it at "
             "%.0f mm/s, above the 16384 mm/s of the fixed-point model",
-            src, p->line[RIG_P_RATED_FLOW], rig_param_table[RIG_P_RATED_FLOW].key, qmax);
+            src, p->line[RIG_P_RATED_FLOW], rig_params_key(p, RIG_P_RATED_FLOW), qmax);
     }
     if (ph->delta < ldexp(1.0, -13)) {
         return rig_params_fail(err, errlen,
                                "%s:%u: %s: below 1/8192 of supply - return (the fixed-point "
                                "model's smallest laminar region)",
-                               src, p->line[RIG_P_LAMINAR], rig_param_table[RIG_P_LAMINAR].key);
+                               src, p->line[RIG_P_LAMINAR], rig_params_key(p, RIG_P_LAMINAR));
     }
     if (fmax(ph->gl1, ph->gl2) > 16384.0) {
         return rig_params_fail(err, errlen, "%s:%u: %s: leakage too large for the piston area", src,
-                               p->line[RIG_P_LEAKAGE], rig_param_table[RIG_P_LEAKAGE].key);
+                               p->line[RIG_P_LEAKAGE], rig_params_key(p, RIG_P_LEAKAGE));
     }
     if (fmin(ph->lmin1, ph->lmin2) < 1.0 || fmax(ph->l1, ph->l2) + ph->half > 16384.0) {
         return rig_params_fail(err, errlen,
                                "%s:%u: %s: the chambers' length (volume / area) must stay "
                                "within 1 mm .. 16 m: %.3g .. %.3g mm",
-                               src, p->line[RIG_P_HOSE_CM3], rig_param_table[RIG_P_HOSE_CM3].key,
+                               src, p->line[RIG_P_HOSE_CM3], rig_params_key(p, RIG_P_HOSE_CM3),
                                fmin(ph->lmin1, ph->lmin2), fmax(ph->l1, ph->l2) + ph->half);
     }
     y->on = 1u;
@@ -208,8 +207,8 @@ static int hyd_coeffs(const rig_params_t *p, const rig_hyd_phys_t *ph, double h,
     const double cv = v[RIG_P_FRIC_VISC] / 1000.0; /* N per mm/s */
     if (fs < fc) {
         return rig_params_fail(err, errlen, "%s:%u: %s: %g N is below %s (%g N)", src,
-                               p->line[RIG_P_FRIC_S], rig_param_table[RIG_P_FRIC_S].key, fs,
-                               rig_param_table[RIG_P_FRIC_C].key, fc);
+                               p->line[RIG_P_FRIC_S], rig_params_key(p, RIG_P_FRIC_S), fs,
+                               rig_params_key(p, RIG_P_FRIC_C), fc);
     }
     rig_friction_coeffs_t *fr = &a->fric;
     const double band = v[RIG_P_FRIC_BAND];
@@ -234,7 +233,7 @@ static int hyd_coeffs(const rig_params_t *p, const rig_hyd_phys_t *ph, double h,
         }
         if (scaled(hm * phi(hm * d) * 256.0, &a->gv_m[r], &a->gv_shift[r]) != 0) {
             return rig_params_fail(err, errlen, "%s: velocity step out of its fixed-point range",
-                                   rig_param_table[RIG_P_MASS_KG].key);
+                                   rig_params_key(p, RIG_P_MASS_KG));
         }
     }
     if (scaled(h, &a->h_m, &a->h_shift) != 0) {
@@ -267,7 +266,7 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
                 err, errlen,
                 "%s: the hydraulic actuator needs more than %u substeps at %g Hz (oil column "
                 "%.0f Hz at the stroke end, B = %.3g)",
-                rig_param_table[RIG_P_SUBSTEPS].key, RIG_MAX_SUBSTEPS, rate,
+                rig_params_key(p, RIG_P_SUBSTEPS), RIG_MAX_SUBSTEPS, rate,
                 rig_hyd_phys_omega_max(&ph) / (2.0 * RIG_PI), ph.b);
         }
         substeps = n;
@@ -280,15 +279,15 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
                                "%s:%u: %s: the no-load velocity it gives the piston, %.0f mm/s, "
                                "is above the hard limit of this build",
                                p->source ? p->source : "plant", p->line[RIG_P_RATED_FLOW],
-                               rig_param_table[RIG_P_RATED_FLOW].key, vmax);
+                               rig_params_key(p, RIG_P_RATED_FLOW), vmax);
     }
     if (vmax > (double)RIG_HARD_VELOCITY_MM_S || stroke > (double)RIG_HARD_STROKE_MM) {
         return rig_params_fail(
             err, errlen, "%s:%u: %s above the hard limit of this build",
             p->source ? p->source : "plant",
             vmax > (double)RIG_HARD_VELOCITY_MM_S ? p->line[RIG_P_VMAX] : p->line[RIG_P_STROKE],
-            vmax > (double)RIG_HARD_VELOCITY_MM_S ? rig_param_table[RIG_P_VMAX].key
-                                                  : rig_param_table[RIG_P_STROKE].key);
+            vmax > (double)RIG_HARD_VELOCITY_MM_S ? rig_params_key(p, RIG_P_VMAX)
+                                                  : rig_params_key(p, RIG_P_STROKE));
     }
     c->rate_hz = (uint32_t)rate;
     c->substeps = substeps;
@@ -302,9 +301,9 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
                                    "%s:%u: %s: the worst-case bus load at %lu Hz, %llu bit/s, is "
                                    "above %d %% of %lu bit/s (can_dbc/PROTOCOL.md, Bus load)",
                                    p->source ? p->source : "plant", p->line[RIG_P_BUS_BITRATE],
-                                   rig_param_table[RIG_P_BUS_BITRATE].key,
-                                   (unsigned long)c->rate_hz, (unsigned long long)bits,
-                                   RIG_BUSLOAD_MAX_PERCENT, (unsigned long)c->bus_bitrate);
+                                   rig_params_key(p, RIG_P_BUS_BITRATE), (unsigned long)c->rate_hz,
+                                   (unsigned long long)bits, RIG_BUSLOAD_MAX_PERCENT,
+                                   (unsigned long)c->bus_bitrate);
         }
     }
     c->v_max_um_s = (int64_t)llround(vmax * 1000.0);
@@ -386,7 +385,7 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
             scaled(rx * tau * tau * g, &c->act.gx_m[RIG_ACT_X], &c->act.gx_shift[RIG_ACT_X]) != 0) {
             return rig_params_fail(err, errlen,
                                    "%s: external-force gain out of its fixed-point range",
-                                   rig_param_table[RIG_P_MASS_KG].key);
+                                   rig_params_key(p, RIG_P_MASS_KG));
         }
     }
 
@@ -446,7 +445,7 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
     if (rig_limits_set(&physical, q16(stroke), q16((double)RIG_HARD_VELOCITY_MM_S),
                        RIG_HARD_ACCEL_MM_S2, c->rate_hz, NULL) != RIG_OK) {
         return rig_params_fail(err, errlen, "%s: plant limits above the hard limits",
-                               rig_param_table[RIG_P_STROKE].key);
+                               rig_params_key(p, RIG_P_STROKE));
     }
     const double ls = v[RIG_P_LIM_STROKE] > 0.0 ? v[RIG_P_LIM_STROKE] : stroke;
     const double lv = v[RIG_P_LIM_VEL] > 0.0 ? v[RIG_P_LIM_VEL]
@@ -460,7 +459,7 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
                 : (lv > (double)RIG_HARD_VELOCITY_MM_S ? RIG_P_LIM_VEL : RIG_P_LIM_ACC);
         return rig_params_fail(
             err, errlen, "%s:%u: %s: above the plant's %s", p->source ? p->source : "plant",
-            p->line[id], rig_param_table[id].key,
+            p->line[id], rig_params_key(p, id),
             id == RIG_P_LIM_STROKE
                 ? "actuator.stroke_mm"
                 : (id == RIG_P_LIM_VEL ? "hard velocity limit" : "hard acceleration limit"));

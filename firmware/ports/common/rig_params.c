@@ -35,6 +35,21 @@ void rig_params_defaults(rig_params_t *p)
     memset(p->ax, 0, sizeof p->ax);
     memset(p->ax_line, 0, sizeof p->ax_line);
     memset(p->ax_set, 0, sizeof p->ax_set);
+    memset(p->from_axis, 0, sizeof p->from_axis);
+}
+
+const char *rig_params_key(const rig_params_t *p, rig_param_id_t id)
+{
+    static char names[RIG_MAX_AXES][RIG_P_COUNT][64]; /* filled on first use */
+    const unsigned a = p->from_axis[id];
+    if (a == 0u || a > (unsigned)RIG_MAX_AXES) {
+        return rig_param_table[id].key;
+    }
+    char *s = names[a - 1u][id];
+    if (s[0] == '\0') {
+        (void)snprintf(s, sizeof names[0][0], "axis%u.%s", a, rig_param_table[id].key);
+    }
+    return s;
 }
 
 int rig_params_find(const char *key)
@@ -239,9 +254,11 @@ void rig_params_axis_view(const rig_params_t *p, unsigned axis, rig_params_t *ou
         memcpy(out, p, sizeof *out);
     }
     for (unsigned i = 0; i < (unsigned)RIG_P_COUNT; ++i) {
+        out->from_axis[i] = 0u;
         if (out->ax_set[axis - 1u][i]) {
             out->v[i] = out->ax[axis - 1u][i];
             out->line[i] = out->ax_line[axis - 1u][i];
+            out->from_axis[i] = (unsigned char)axis;
         }
     }
     memset(out->ax, 0, sizeof out->ax);

@@ -147,12 +147,18 @@ typedef struct rig_params {
     double ax[RIG_MAX_AXES][RIG_P_COUNT];
     unsigned ax_line[RIG_MAX_AXES][RIG_P_COUNT];
     unsigned char ax_set[RIG_MAX_AXES][RIG_P_COUNT];
+    /* in a view (rig_params_axis_view): N when v[i] is axisN.<key>'s, else 0 */
+    unsigned char from_axis[RIG_P_COUNT];
 } rig_params_t;
 
 /* Error text buffer size that always suffices. */
 #define RIG_PARAMS_ERR_LEN 256u
 
 void rig_params_defaults(rig_params_t *p);
+
+/* The key of a value as the plant file wrote it, for messages: "axis2.valve.lap"
+ * when the value is an axis's override (a view), else the shared key. */
+const char *rig_params_key(const rig_params_t *p, rig_param_id_t id);
 
 /* Index of a key, or -1. */
 int rig_params_find(const char *key);
