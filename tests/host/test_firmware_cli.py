@@ -167,8 +167,9 @@ ONE_AXIS = "axes are parsed, but this build runs one axis (the multi-axis target
 ])
 def test_plant_file_axis_errors(prog, text, message, tmp_path):
     """`axes` and the axisN.<key> lines: one line naming the file, line and key as
-    written, exit 2, from rigsim and rigtarget alike; axes > 1 is refused by these
-    single-axis programs, at the line of `axes`."""
+    written, exit 2, from rigsim and rigtarget alike; axes > 1 is refused by the
+    single-axis rigtarget, at the line of `axes`, while rigsim takes the plant and
+    wants one drive column per axis."""
     plant = tmp_path / "plant.ini"
     plant.write_text(text)
     if prog == "rigtarget":
@@ -177,7 +178,13 @@ def test_plant_file_axis_errors(prog, text, message, tmp_path):
         p = rigsim(plant)
     assert p.returncode == 2, p.stderr
     assert p.stdout == ""
-    assert p.stderr == f"{prog}: {plant}:{message}\n"
+    if prog == "rigsim" and ONE_AXIS in message:
+        # rigsim plays N axes: the plant is taken, and the one-column drive is not
+        n = message.split("axes: ")[1].split()[0]
+        assert p.stderr == (f"rigsim: stdin: line 1: header must be `time_s,<name>_<unit>,...` "
+                            f"with {n} drive columns (one per axis), got 1\n")
+    else:
+        assert p.stderr == f"{prog}: {plant}:{message}\n"
 
 
 def header_comment(prog: str) -> str:

@@ -92,3 +92,89 @@ def test_dump_coefficients_is_the_board_header(tmp_path):
                          "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert cc.returncode == 0, cc.stderr
     assert subprocess.run([str(exe), str(DEFAULT)]).returncode == 0
+
+
+# ---- multi-axis plants (issue 18): one drive column per axis
+
+FOUR_POSTER = ROOT / "hil" / "plants" / "four-poster.ini"
+
+
+def quiet_plant(tmp_path, src=FOUR_POSTER):
+    """`src` with every sensor's noise and quantisation off (LVDTs, accelerometers)."""
+    import re
+
+    text = src.read_text()
+    for key, val in (("sensor.noise_um_rms", "0"), ("sensor.bits", "0"),
+                     ("specimen.accel_noise_m_s2_rms", "0"),
+                     ("specimen.accel_resolution_m_s2", "0")):
+        pat = re.compile(r"^(\s*" + re.escape(key) + r"\s*=).*$", re.MULTILINE)
+        text = pat.sub(lambda m, v=val: m.group(1) + " " + v, text) if pat.search(text) \
+            else text + f"\n{key} = {val}\n"
+    out = tmp_path / src.name
+    out.write_text(text)
+    return out
+
+
+def drive_axes(x):
+    """A drive file of x, shape (n, axes), at 1 kHz."""
+    k = x.shape[1]
+    head = "time_s," + ",".join(f"c{i + 1}_mm" for i in range(k)) + "\n"
+    return head + "".join(f"{i / 1000:.3f}," + ",".join(f"{v:.6f}" for v in row) + "\n"
+                          for i, row in enumerate(x))
+
+
+@pytest.mark.parametrize("kind", ["sine", "multisine"])
+def test_four_poster_matches_host_car(tmp_path, kind):
+    """Driving platen 1 alone moves every corner's spindle as the host's car says.
+
+    rigsim plays hil/plants/four-poster.ini (the host's MIDSIZE car on four
+    linear.ini platens, sensors quiet); its platen positions are fed to
+    ilcrig._fourposter.simulate_car, an independent model of the same car
+    (exact ZOH of the linear part, Picard sweeps for the dampers' asymmetry),
+    whose spindle accelerations must match rigsim's.
+    """
+    from ilcrig._fourposter import simulate_car
+
+    t = np.arange(8000) / 1000
+    ramp = np.minimum(t, 1.0)
+    if kind == "sine":
+        x1 = 10 * np.sin(2 * np.pi * 1.5 * t) * ramp
+    else:
+        x1 = sum(2 * np.sin(2 * np.pi * f * t + f) for f in (0.7, 1.3, 2.9, 6.1, 11.3)) * ramp
+    x = np.zeros((t.size, 4))
+    x[:, 0] = x1
+    p = run(["--plant", str(quiet_plant(tmp_path))], drive_axes(x))
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == ("time_s,axis1_mm,axis2_mm,axis3_mm,axis4_mm,"
+                        "accel1_m/s2,accel2_m/s2,accel3_m/s2,accel4_m/s2")
+    y = np.loadtxt(lines[1:], delimiter=",")
+    pos, acc = y[:, 1:5], y[:, 5:9]
+    host = simulate_car(pos, 1000.0)
+    fit = 100 * (1 - np.sum((acc - host) ** 2, axis=0) / np.sum(host ** 2, axis=0))
+    rel = np.sqrt(np.mean(acc ** 2, axis=0) / np.mean(acc[:, 0] ** 2))
+    print(f"{kind}: spindle fits {np.round(fit, 4)} %, rms / driven {np.round(rel, 4)}")
+    assert np.all(fit >= 99.9)
+    assert np.all(rel[1:] >= (0.01 if kind == "sine" else 0.002))
+    # the held platens stay within the P loop's load error (< 0.1 mm)
+    assert np.max(np.abs(pos[:, 1:])) < 0.1
+
+
+def test_multi_axis_refusals(tmp_path):
+    x = np.zeros((10, 4))
+    for opt in ("--force", "--capacity", "--dump-coefficients"):
+        p = run(["--plant", str(FOUR_POSTER), opt], drive_axes(x))
+        assert p.returncode == 2 and p.stdout == ""
+        assert p.stderr == (f"rigsim: {opt}: one axis only (the plant has 4 axes; the board "
+                            "is single-axis)\n")
+    # one column for four axes
+    p = run(["--plant", str(FOUR_POSTER)], drive())
+    assert p.returncode == 2 and p.stdout == ""
+    assert "with 4 drive columns (one per axis), got 1" in p.stderr
+    # the warp limit (20 mm on weights 1, -1, -1, 1): corners 1 and 2 apart by 21 mm
+    x = np.zeros((30, 4))
+    x[:, 0] = np.minimum(np.arange(30) * 1.0, 10.5)
+    x[:, 1] = -x[:, 0]
+    p = run(["--plant", str(FOUR_POSTER)], drive_axes(x))
+    assert p.returncode == 2 and p.stdout == ""
+    assert "a warp of 21 mm between the axes is beyond the limit +-20 mm" in p.stderr

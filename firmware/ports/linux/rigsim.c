@@ -6,8 +6,8 @@
  *   rigsim --list-params
  *   rigsim --help
  *
- * --plant: the plant file (without it, every key takes its default; one axis:
- * `axes` > 1 is refused, axis1.<key> applies, rig_single_axis.h);
+ * --plant: the plant file (without it, every key takes its default; with one
+ * axis, axis1.<key> applies, rig_single_axis.h);
  * --rate: overrides rate_hz. drive.csv: header `time_s,<name>_mm`, then one
  * row per tick at rate_hz (times on the grid t0 + i/rate; the full format is
  * in rig_drive_csv.h, the same as ilcrig's reader). response.csv:
@@ -17,6 +17,13 @@
  * Q16.16 samples of the core (printed with 8 decimals, which round-trip to the
  * same Q16.16 value; the force's Q24.8 likewise). Same core, same coefficient
  * conversion as rigtarget.
+ * A plant with `axes` = N > 1 (rig_axes_coeffs.h) takes N drive columns, one
+ * per axis in axis order (`time_s,<name>_<unit>,...`, each within its axis's
+ * stroke and velocity limits and every row within limits.warp_mm), and writes
+ * `time_s,axis1_mm,...,axisN_mm`, then with a coupled specimen the remote
+ * accelerometers `accel1_m/s2,...,accelN_m/s2` (each corner's, m/s^2), then
+ * with --valve `valve1_cmd,...`; --force, --capacity and --dump-coefficients
+ * are single-axis (the board is single-axis).
  * --capacity plays the drive and prints the capacity check of the hydraulic
  * actuator instead (ports/common/rig_capacity.h): peak load pressure against
  * supply, peak spool against its limit, where they occur, and what the drive
@@ -34,6 +41,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "rig_axes_coeffs.h"
 #include "rig_capacity.h"
 #include "rig_cli.h"
 #include "rig_coeffs.h"
@@ -65,6 +73,72 @@ static int die(const char *fmt, ...)
     fputc('\n', stderr);
     va_end(ap);
     return 2;
+}
+
+/* The play of an N-axis plant (axes > 1): read the whole drive, then one row
+ * per tick of rig_axes_step. */
+static int play_axes(const rig_params_t *params, int valve_col)
+{
+    static rig_axes_coeffs_t ac;
+    static rig_axes_t m;
+    char err[RIG_PARAMS_ERR_LEN];
+    if (rig_params_to_axes(params, &ac, err, sizeof err) != 0) {
+        return die("%s", err);
+    }
+    rig_drive_csv_limits_t lim;
+    memset(&lim, 0, sizeof lim);
+    lim.n = ac.n;
+    for (unsigned a = 0u; a < ac.n; ++a) {
+        lim.half_stroke_mm_q16[a] = ac.axis[a].limits.half_stroke_mm_q16;
+        lim.step_max_mm_q16[a] = ac.axis[a].limits.step_max_mm_q16;
+        lim.warp_w_q24[a] = ac.warp_w_q24[a];
+    }
+    lim.warp_max_mm_q16 = ac.warp_max_q16;
+    const double r = (double)ac.axis[0].rate_hz;
+    rig_drive_t d[RIG_DRIVE_CSV_COLUMNS_MAX];
+    char note[RIG_DRIVE_CSV_MSG_LEN];
+    char why[RIG_DRIVE_CSV_MSG_LEN];
+    if (rig_drive_csv_read_n(stdin, "stdin", r, &lim, d, note, sizeof note, why, sizeof why) != 0) {
+        return die("%s", why);
+    }
+    if (note[0] != '\0') {
+        fprintf(stderr, "rigsim: %s\n", note);
+    }
+    rig_axes_init(&m, &ac);
+    printf("time_s");
+    for (unsigned a = 0u; a < ac.n; ++a) {
+        printf(",axis%u_mm", a + 1u);
+    }
+    for (unsigned a = 0u; ac.coupled && a < ac.n; ++a) {
+        printf(",accel%u_m/s2", a + 1u);
+    }
+    for (unsigned a = 0u; valve_col && a < ac.n; ++a) {
+        printf(",valve%u_cmd", a + 1u);
+    }
+    putchar('\n');
+    for (size_t i = 0; i < d[0].n; ++i) {
+        int32_t ref[RIG_MAX_AXES];
+        rig_axes_out_t out;
+        for (unsigned a = 0u; a < ac.n; ++a) {
+            ref[a] = d[a].x[i];
+        }
+        rig_axes_step(&m, (uint32_t)i, ref, &out);
+        printf("%.9f", d[0].t0_s + (double)i / r);
+        for (unsigned a = 0u; a < ac.n; ++a) {
+            printf(",%.8f", (double)out.axis[a].pos_mm_q16 / 65536.0);
+        }
+        for (unsigned a = 0u; ac.coupled && a < ac.n; ++a) {
+            printf(",%.8f", (double)out.accel_q16[a] / 65536.0);
+        }
+        for (unsigned a = 0u; valve_col && a < ac.n; ++a) {
+            printf(",%.10f", (double)out.axis[a].valve_cmd_q30 / 1073741824.0);
+        }
+        putchar('\n');
+    }
+    for (unsigned a = 0u; a < ac.n; ++a) {
+        free(d[a].x);
+    }
+    return fflush(stdout) == 0 ? 0 : 1;
 }
 
 int main(int argc, char **argv)
@@ -145,6 +219,16 @@ int main(int argc, char **argv)
     }
     if (rate != 0) {
         params.v[RIG_P_RATE_HZ] = (double)rate;
+    }
+    if (params.v[RIG_P_AXES] > 1.0) {
+        if (dump || capacity || force_col) {
+            return die("%s: one axis only (the plant has %g axes; the board is single-axis)",
+                       dump       ? "--dump-coefficients"
+                       : capacity ? "--capacity"
+                                  : "--force",
+                       params.v[RIG_P_AXES]);
+        }
+        return play_axes(&params, valve_col);
     }
     if (rig_single_axis_coeffs(&params, &coeffs, err, sizeof err) != 0) {
         return die("%s", err);
