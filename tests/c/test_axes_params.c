@@ -294,7 +294,10 @@ static void test_single_axis_refuses_the_coupled_keys(void **state)
     /* and the shipped multi-axis plants are still refused there */
     load(PLANTS "four-poster.ini", &p);
     assert_int_equal(rig_single_axis_coeffs(&p, &c, err, sizeof err), -1);
-    assert_non_null(strstr(err, "four-poster.ini:14: axes: 4 axes are parsed"));
+    char want[64];
+    snprintf(want, sizeof want, "four-poster.ini:%u: axes: 4 axes are parsed", p.line[RIG_P_AXES]);
+    assert_true(p.line[RIG_P_AXES] > 0u);
+    assert_non_null(strstr(err, want));
 }
 
 int main(void)
