@@ -273,13 +273,9 @@ int rig_params_to_axes(const rig_params_t *p, rig_axes_coeffs_t *c, char *err, s
     if (coupled && couple(p, c, err, errlen) != 0) {
         return -1;
     }
-    const double res = p->v[RIG_P_ACC_RES];
     for (unsigned a = 0u; coupled && a < n; ++a) {
-        rig_sensor_coeffs_t *s = &c->accel[a];
-        const double lsb = nearbyint(res * 65536.0);
-        s->lsb = (res > 0.0 && lsb < 1.0) ? 1 : (int32_t)lsb;
-        s->noise_coef_q24 = rig_sensor_noise_coef(p->v[RIG_P_ACC_NOISE], 16);
-        s->seed = (uint32_t)p->v[RIG_P_ACC_SEED] + a;
+        rig_sensor_from_units(&c->accel[a], p->v[RIG_P_ACC_RES], p->v[RIG_P_ACC_NOISE], 16,
+                              (uint32_t)p->v[RIG_P_ACC_SEED] + a);
     }
     if (p->v[RIG_P_WARP_MM] > 0.0) {
         c->warp_max_q16 = (int32_t)nearbyint(p->v[RIG_P_WARP_MM] * 65536.0);

@@ -82,6 +82,15 @@ int32_t rig_sensor_noise_coef(double rms, int frac)
                               16777216.0);
 }
 
+void rig_sensor_from_units(rig_sensor_coeffs_t *s, double resolution, double noise_rms, int frac,
+                           uint32_t seed)
+{
+    const double lsb = nearbyint(ldexp(resolution, frac));
+    s->lsb = (resolution > 0.0 && lsb < 1.0) ? 1 : (int32_t)lsb;
+    s->noise_coef_q24 = rig_sensor_noise_coef(noise_rms, frac);
+    s->seed = seed;
+}
+
 /* Keys that have no effect with this actuator or without a load cell: set
  * in the file, they are an error (a plant file never says what it does not do). */
 static int no_effect(const rig_params_t *p, int hyd, char *err, size_t errlen)
@@ -425,12 +434,10 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
     c->sensor.noise_coef_q24 = rig_sensor_noise_coef(v[RIG_P_SENSOR_NOISE] * 1e-3, 16);
     c->sensor.seed = (uint32_t)v[RIG_P_SENSOR_SEED];
     if (v[RIG_P_LC_CAP] > 0.0) {
-        const double lsb = nearbyint(v[RIG_P_LC_RES] * 256.0);
         c->load_cell_on = 1u;
-        c->load_cell.lsb = (v[RIG_P_LC_RES] > 0.0 && lsb < 1.0) ? 1 : (int32_t)lsb;
+        rig_sensor_from_units(&c->load_cell, v[RIG_P_LC_RES], v[RIG_P_LC_NOISE], 8,
+                              (uint32_t)v[RIG_P_LC_SEED]);
         c->load_cell.full_scale = qn(v[RIG_P_LC_CAP] * 1000.0, 8);
-        c->load_cell.noise_coef_q24 = rig_sensor_noise_coef(v[RIG_P_LC_NOISE], 8);
-        c->load_cell.seed = (uint32_t)v[RIG_P_LC_SEED];
     }
 
     /* limits: the plant file's software limits (limits.* or their defaults),

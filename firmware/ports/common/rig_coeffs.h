@@ -21,6 +21,13 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
  * the value's unit, for a value with `frac` fraction bits. */
 int32_t rig_sensor_noise_coef(double rms, int frac);
 
+/* A sensor's quantisation, noise and seed (rig_sensor.h) from its resolution
+ * and noise rms in the value's unit (0: none), for a value with `frac`
+ * fraction bits; a resolution finer than one LSB is one LSB. The load cell
+ * and the remote accelerometers take it; other fields are left as they are. */
+void rig_sensor_from_units(rig_sensor_coeffs_t *s, double resolution, double noise_rms, int frac,
+                           uint32_t seed);
+
 /* The coefficients as a C header defining `static const rig_coeffs_t <name>`. */
 void rig_coeffs_print_header(FILE *f, const rig_coeffs_t *c, const char *name);
 
