@@ -15,12 +15,14 @@ uint64_t rig_busload_bits_per_s(const rig_busload_cfg_t *cfg)
 {
     RIG_ASSERT(cfg != 0);
     /* bits in two seconds, so the streams' rate_hz / 2 frames/s stay whole */
-    const uint64_t streams = 2u * (uint64_t)cfg->axes + cfg->valve + cfg->force;
+    const uint64_t streams = 2u * (uint64_t)cfg->axes + cfg->valve + cfg->force + cfg->accel;
+    const uint64_t pages =
+        (cfg->axes > 1u) ? RIG_PROTO_COUNTER_PAGES_AXES : RIG_PROTO_COUNTER_PAGES;
     const uint64_t stream_bits = rig_busload_frame_bits(RIG_CAN_RIG_DRIVE_LENGTH);
     uint64_t two_s = streams * stream_bits * cfg->rate_hz;
     two_s += 2u * (1000u / RIG_CAN_RIG_STATUS_CYCLE_TIME_MS) *
              rig_busload_frame_bits(RIG_CAN_RIG_STATUS_LENGTH);
-    two_s += 2u * (1000u / RIG_CAN_RIG_COUNTERS_CYCLE_TIME_MS) * RIG_PROTO_COUNTER_PAGES *
+    two_s += 2u * (1000u / RIG_CAN_RIG_COUNTERS_CYCLE_TIME_MS) * pages *
              rig_busload_frame_bits(RIG_CAN_RIG_COUNTERS_LENGTH);
     two_s += 2u * (1000u / RIG_CAN_RIG_HEARTBEAT_CYCLE_TIME_MS) *
              rig_busload_frame_bits(RIG_CAN_RIG_HEARTBEAT_LENGTH);

@@ -13,12 +13,14 @@
  *
  * The traffic of one target (can_dbc/PROTOCOL.md, "Bus load"):
  *   per axis, two samples a frame: RIG_DRIVE and RIG_RESPONSE, and RIG_VALVE
- *   and RIG_FORCE when streamed, rate_hz / 2 frames/s each;
- *   RIG_STATUS and the RIG_COUNTERS pages every status cycle;
+ *   RIG_FORCE and RIG_ACCEL when streamed, rate_hz / 2 frames/s each;
+ *   RIG_STATUS and the RIG_COUNTERS pages every status cycle (five pages,
+ *   six with 2 axes or more);
  *   the host's RIG_HEARTBEAT every heartbeat cycle.
  * Commands and parameter requests and answers come one at a time and are not
  * counted. 1 axis at 1 kHz is 154,950 bit/s (15.5 % of 1 Mbit/s), at 5 kHz
- * 694,950 (69.5 %); 4 axes at 1 kHz 559,950 (56.0 %).
+ * 694,950 (69.5 %); 4 axes at 1 kHz 562,650 (56.3 %), 832,650 (83.3 %)
+ * with their four remote sensors (500 Hz: 427,650, 42.8 %).
  */
 #ifndef RIG_BUSLOAD_H
 #define RIG_BUSLOAD_H
@@ -42,6 +44,7 @@ typedef struct rig_busload_cfg {
     uint8_t axes;     /* axes, each with a drive and a response stream */
     uint8_t valve;    /* axes that also stream RIG_VALVE */
     uint8_t force;    /* axes that also stream RIG_FORCE */
+    uint8_t accel;    /* axes that also stream RIG_ACCEL (a coupled specimen's sensors) */
 } rig_busload_cfg_t;
 
 /* Worst-case bits of a classic CAN data frame, 11-bit id, `dlc` <= 8 bytes. */

@@ -3,13 +3,15 @@
  * PARAM_ID enum here, the field selectors of rig_proto.c and the get, write
  * and known-id checks of rig_target_param.c.
  *
- * X(NAME, field, id, access, min, max)
+ * X(NAME, field, id, access, scope, min, max)
  *   NAME    the multiplexed value signal in can_dbc/rig.dbc
  *   field   its member in the generated struct rig_can_rig_param_*_t
  *   id      PARAM_ID: the signal's multiplexer id in the DBC
  *   access  RW   written in IDLE and ARMED;
  *           IDLE written in IDLE only;
  *           RO   read-only (a write answers READ_ONLY)
+ *   scope   AX   one value per axis: the request's AXIS (0-based) picks it;
+ *           SH   shared by every axis: AXIS must be 0 (else BAD_AXIS)
  *   min, max  the signal's range in raw wire units (the DBC's [min|max]
  *           divided by the signal's scale); a write outside it answers
  *           OUT_OF_RANGE and changes nothing
@@ -27,29 +29,32 @@
 
 /* clang-format off */
 #define RIG_PROTO_PARAM_LIST(X)                                                                  \
-    X(RATE_HZ,            rate_hz,            1,  IDLE, RIG_RATE_HZ_MIN, RIG_RATE_HZ_MAX)        \
-    X(KP,                 kp,                 2,  RW,   0, RIG_KP_N_MAX)                         \
-    X(KI,                 ki,                 3,  RW,   0, RIG_KI_N_MAX)                         \
-    X(KD,                 kd,                 4,  RW,   0, RIG_KD_N_MAX)                         \
-    X(KFF,                kff,                5,  RW,   0, RIG_KFF_N_MAX)                        \
-    X(LIMIT_STROKE,       limit_stroke,       6,  RW,   RIG_LIMIT_STROKE_MM_MIN * 1000,          \
-                                                        RIG_HARD_STROKE_MM * 1000)               \
-    X(LIMIT_VELOCITY,     limit_velocity,     7,  RW,   RIG_LIMIT_VELOCITY_MM_S_MIN * 1000,      \
-                                                        RIG_HARD_VELOCITY_MM_S * 1000)           \
-    X(LIMIT_ACCELERATION, limit_acceleration, 8,  RW,   RIG_LIMIT_ACCEL_MM_S2_MIN,               \
-                                                        RIG_HARD_ACCEL_MM_S2)                    \
-    X(HEARTBEAT_TIMEOUT,  heartbeat_timeout,  9,  RW,   RIG_HEARTBEAT_TIMEOUT_MS_MIN,            \
-                                                        RIG_HEARTBEAT_TIMEOUT_MS_MAX)            \
-    X(STREAM_VALVE,       stream_valve,       10, RW,   0, 1)                                    \
-    X(STREAM_FORCE,       stream_force,       11, RW,   0, 1)                                    \
-    X(HARD_STROKE,        hard_stroke,        16, RO,   0, INT32_MAX)                            \
-    X(HARD_VELOCITY,      hard_velocity,      17, RO,   0, INT32_MAX)                            \
-    X(HARD_VALVE,         hard_valve,         18, RO,   0, INT32_MAX)                            \
-    X(BUFFER_CAPACITY,    buffer_capacity,    19, RO,   0, 65535)                                \
-    X(PROTOCOL_VERSION,   protocol_version,   20, RO,   0, 65535)
+    X(RATE_HZ,            rate_hz,            1,  IDLE, SH, RIG_RATE_HZ_MIN, RIG_RATE_HZ_MAX)    \
+    X(KP,                 kp,                 2,  RW,   AX, 0, RIG_KP_N_MAX)                     \
+    X(KI,                 ki,                 3,  RW,   AX, 0, RIG_KI_N_MAX)                     \
+    X(KD,                 kd,                 4,  RW,   AX, 0, RIG_KD_N_MAX)                     \
+    X(KFF,                kff,                5,  RW,   AX, 0, RIG_KFF_N_MAX)                    \
+    X(LIMIT_STROKE,       limit_stroke,       6,  RW,   AX, RIG_LIMIT_STROKE_MM_MIN * 1000,      \
+                                                            RIG_HARD_STROKE_MM * 1000)           \
+    X(LIMIT_VELOCITY,     limit_velocity,     7,  RW,   AX, RIG_LIMIT_VELOCITY_MM_S_MIN * 1000,  \
+                                                            RIG_HARD_VELOCITY_MM_S * 1000)       \
+    X(LIMIT_ACCELERATION, limit_acceleration, 8,  RW,   AX, RIG_LIMIT_ACCEL_MM_S2_MIN,           \
+                                                            RIG_HARD_ACCEL_MM_S2)                \
+    X(HEARTBEAT_TIMEOUT,  heartbeat_timeout,  9,  RW,   SH, RIG_HEARTBEAT_TIMEOUT_MS_MIN,        \
+                                                            RIG_HEARTBEAT_TIMEOUT_MS_MAX)        \
+    X(STREAM_VALVE,       stream_valve,       10, RW,   AX, 0, 1)                                \
+    X(STREAM_FORCE,       stream_force,       11, RW,   SH, 0, 1)                                \
+    X(LIMIT_WARP,         limit_warp,         12, RW,   SH, 0, RIG_HARD_STROKE_MM * 1000)        \
+    X(STREAM_ACCEL,       stream_accel,       13, RW,   SH, 0, 1)                                \
+    X(HARD_STROKE,        hard_stroke,        16, RO,   SH, 0, INT32_MAX)                        \
+    X(HARD_VELOCITY,      hard_velocity,      17, RO,   SH, 0, INT32_MAX)                        \
+    X(HARD_VALVE,         hard_valve,         18, RO,   SH, 0, INT32_MAX)                        \
+    X(BUFFER_CAPACITY,    buffer_capacity,    19, RO,   SH, 0, 65535)                            \
+    X(PROTOCOL_VERSION,   protocol_version,   20, RO,   SH, 0, 65535)                            \
+    X(AXES,               axes,               21, RO,   SH, 0, 65535)
 /* clang-format on */
 
-#define RIG_PROTO_PARAM_ENUM(NAME, field, id, access, min, max) RIG_PARAM_##NAME = (id),
+#define RIG_PROTO_PARAM_ENUM(NAME, field, id, access, scope, min, max) RIG_PARAM_##NAME = (id),
 typedef enum rig_proto_param_id { RIG_PROTO_PARAM_LIST(RIG_PROTO_PARAM_ENUM) } rig_proto_param_id_t;
 #undef RIG_PROTO_PARAM_ENUM
 
@@ -58,5 +63,10 @@ typedef enum rig_proto_param_access {
     RIG_PARAM_ACCESS_IDLE = 1, /* written in IDLE only */
     RIG_PARAM_ACCESS_RO = 2    /* read-only */
 } rig_proto_param_access_t;
+
+typedef enum rig_proto_param_scope {
+    RIG_PARAM_SCOPE_SH = 0, /* shared by every axis */
+    RIG_PARAM_SCOPE_AX = 1  /* one value per axis */
+} rig_proto_param_scope_t;
 
 #endif /* RIG_PROTO_PARAMS_H */

@@ -60,6 +60,7 @@ static void rig_target_send_status(rig_target_t *t)
     st.faults = t->faults;
     st.free_samples = (uint16_t)rig_target_free(t);
     st.ramping = (uint8_t)(t->ramping ? 1u : 0u);
+    st.fault_axis = 0u; /* one axis: no fault is told apart by its axis */
     st.tick = t->tick;
     rig_target_tx(t, RIG_MSG_STATUS, buf,
                   rig_proto_encode_status(rig_proto_id(RIG_MSG_STATUS, t->cfg.node), &st, buf));
@@ -462,6 +463,7 @@ rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint
     case RIG_MSG_RESPONSE:
     case RIG_MSG_VALVE:
     case RIG_MSG_FORCE:
+    case RIG_MSG_ACCEL:
     case RIG_MSG_UNKNOWN:
         break;
     }
@@ -525,7 +527,7 @@ void rig_target_shutdown(rig_target_t *t, uint32_t now_us)
 int rig_target_bus_fits(const rig_coeffs_t *c, uint32_t rate_hz, bool valve, bool force)
 {
     const rig_busload_cfg_t bl = { rate_hz, 1u, (uint8_t)(valve ? 1u : 0u),
-                                   (uint8_t)(force ? 1u : 0u) };
+                                   (uint8_t)(force ? 1u : 0u), 0u };
     return rig_busload_fits(&bl, c->bus_bitrate);
 }
 

@@ -7,8 +7,15 @@
  * of a known target.bus_bitrate cannot carry, rig_busload.h), it answers
  * OUT_OF_RANGE and changes nothing.
  *
- * Wire units: gains nano units (1e-9), stroke and velocity milli units (um,
- * um/s), acceleration mm/s^2, rate Hz, timeout ms.
+ * Wire units: gains nano units (1e-9), stroke, velocity and warp milli units
+ * (um, um/s), acceleration mm/s^2, rate Hz, timeout ms.
+ *
+ * Axes (protocol 3): a per-axis parameter (scope AX) is the request's AXIS's;
+ * an AXIS the target does not have, or a shared parameter's AXIS other than
+ * 0, answers BAD_AXIS with the value 0 and changes nothing. This target runs
+ * one axis (RIG_TARGET_AXES): AXES reads 1, LIMIT_WARP (two axes or more) and
+ * STREAM_ACCEL (a coupled specimen's sensors) read 0 and a write answers
+ * UNSUPPORTED, but for STREAM_ACCEL = 0 (nothing to switch off).
  */
 #include <stddef.h>
 
@@ -18,9 +25,13 @@
 typedef int32_t (*rig_param_get_fn)(const rig_target_t *t);
 typedef uint8_t (*rig_param_set_fn)(rig_target_t *t, int32_t v);
 
+/* The axes this target runs. */
+#define RIG_TARGET_AXES 1u
+
 typedef struct rig_param_def {
     uint8_t id;
     rig_proto_param_access_t access;
+    rig_proto_param_scope_t scope;
     int32_t min;
     int32_t max;
     rig_param_get_fn get;
@@ -183,6 +194,33 @@ static uint8_t rig_param_set_stream_force(rig_target_t *t, int32_t v)
     return RIG_PARAM_OK;
 }
 
+/* The warp limit needs two axes or more. */
+static int32_t rig_param_get_limit_warp(const rig_target_t *t)
+{
+    (void)t;
+    return 0;
+}
+
+static uint8_t rig_param_set_limit_warp(rig_target_t *t, int32_t v)
+{
+    (void)t;
+    (void)v;
+    return RIG_PARAM_UNSUPPORTED;
+}
+
+/* Remote sensors come with a coupled specimen, which needs two axes or more. */
+static int32_t rig_param_get_stream_accel(const rig_target_t *t)
+{
+    (void)t;
+    return 0;
+}
+
+static uint8_t rig_param_set_stream_accel(rig_target_t *t, int32_t v)
+{
+    (void)t;
+    return (v == 0) ? (uint8_t)RIG_PARAM_OK : (uint8_t)RIG_PARAM_UNSUPPORTED;
+}
+
 /* ---------------------------------------------------------------- read-only */
 static int32_t rig_param_get_hard_stroke(const rig_target_t *t)
 {
@@ -214,12 +252,18 @@ static int32_t rig_param_get_protocol_version(const rig_target_t *t)
     return RIG_PROTO_VERSION;
 }
 
+static int32_t rig_param_get_axes(const rig_target_t *t)
+{
+    (void)t;
+    return (int32_t)RIG_TARGET_AXES;
+}
+
 /* ---------------------------------------------------------------- table */
 #define RIG_PARAM_SETTER_RW(field)   rig_param_set_##field
 #define RIG_PARAM_SETTER_IDLE(field) rig_param_set_##field
 #define RIG_PARAM_SETTER_RO(field)   NULL
-#define RIG_PARAM_ROW(NAME, field, id, access, min, max) \
-    { (id),  RIG_PARAM_ACCESS_##access, (min),           \
+#define RIG_PARAM_ROW(NAME, field, id, access, scope, min, max)                 \
+    { (id),  RIG_PARAM_ACCESS_##access, RIG_PARAM_SCOPE_##scope,         (min), \
       (max), rig_param_get_##field,     RIG_PARAM_SETTER_##access(field) },
 static const rig_param_def_t rig_param_defs[] = { RIG_PROTO_PARAM_LIST(RIG_PARAM_ROW) };
 #undef RIG_PARAM_ROW
@@ -259,8 +303,13 @@ void rig_target_on_param(rig_target_t *t, const rig_proto_param_t *p)
     const rig_param_def_t *d = rig_param_find(p->param_id);
     a.op = p->op;
     a.param_id = p->param_id;
+    a.axis = p->axis;
     if (d == NULL) {
         a.result = RIG_PARAM_UNKNOWN;
+    } else if ((p->axis >= RIG_TARGET_AXES) ||
+               ((d->scope == RIG_PARAM_SCOPE_SH) && (p->axis != 0u))) {
+        a.result = RIG_PARAM_BAD_AXIS;
+        d = NULL; /* no value: the axis has none */
     } else if (p->op == RIG_PARAM_OP_READ) {
         a.result = RIG_PARAM_OK;
     } else if (p->op == RIG_PARAM_OP_WRITE) {

@@ -56,17 +56,22 @@ DEFAULT_PARAMS = {
     "HEARTBEAT_TIMEOUT": 100,
     "STREAM_VALVE": 0,
     "STREAM_FORCE": 0,
+    "LIMIT_WARP": 0,
+    "STREAM_ACCEL": 0,
     "HARD_STROKE": 1_000_000,
     "HARD_VELOCITY": 10_000_000,
     "HARD_VALVE": 1_000_000_000,
     "BUFFER_CAPACITY": 2048,
     "PROTOCOL_VERSION": int(DBC.version.rsplit("-", 1)[1]),  # VERSION "ilcrig-rig-N"
+    "AXES": 1,
 }
-#: RIG_COUNTERS' pages (its multiplexer): page -> signal names.
+#: RIG_COUNTERS' pages (its multiplexer) a single-axis target sends: page ->
+#: signal names; FAULTS_EXT's page is a target of 2 axes or more's (PROTOCOL.md).
 COUNTER_PAGES: dict[int, list[str]] = {}
 for _s in DBC.get_message_by_name("RIG_COUNTERS").signals:
     for _p in _s.multiplexer_ids or ():
         COUNTER_PAGES.setdefault(_p, []).append(_s.name)
+COUNTER_PAGES = {p: n for p, n in COUNTER_PAGES.items() if "FAULTS_EXT" not in n}
 
 
 def frame_crc(frame_id: int, data: bytes) -> int:
@@ -169,13 +174,19 @@ class FakeTarget(threading.Thread):
             name = next(s.name for s in m.signals if s.multiplexer_ids and
                         pid in s.multiplexer_ids)
             result = 0
-            if name == "STREAM_FORCE" and sig["OP"] == 1 and sig[name] == 1 \
+            axis = sig["AXIS"]
+            if axis >= 1:  # one axis: AXIS 0 only, per-axis parameter or not
+                result = 7  # BAD_AXIS
+            elif name in ("LIMIT_WARP", "STREAM_ACCEL") and sig["OP"] == 1 and sig[name] != 0:
+                result = 5  # UNSUPPORTED on one axis
+            elif name == "STREAM_FORCE" and sig["OP"] == 1 and sig[name] == 1 \
                     and self.load_cell is None:
                 result = 5  # UNSUPPORTED (PROTOCOL.md: no load cell)
             elif sig["OP"] == 1:
                 self.params[pid] = sig[name]
-            self.send("RIG_PARAM_ACK", {"OP": sig["OP"], "PARAM_ID": pid,
-                                        name: self.params.get(pid, 0), "RESULT": result})
+            value = 0 if result == 7 else self.params.get(pid, 0)
+            self.send("RIG_PARAM_ACK", {"OP": sig["OP"], "PARAM_ID": pid, "AXIS": axis,
+                                        name: value, "RESULT": result})
         elif m.name == "RIG_DRIVE" and self.state in (1, 2):
             if sig["SEQ"] != self.expected_seq:
                 self.errors.append(f"drive SEQ {sig['SEQ']} != {self.expected_seq}")
@@ -245,7 +256,8 @@ class FakeTarget(threading.Thread):
                 next_status = now + 0.05
                 self.send("RIG_STATUS", {"STATE": self.state, "FAULTS": self.faults,
                                          "FREE_SAMPLES": max(0, self.capacity - len(self.buf)),
-                                         "RAMPING": 0, "TICK": self.tick & 0xFFFFFF})
+                                         "RAMPING": 0, "FAULT_AXIS": 0,
+                                         "TICK": self.tick & 0xFFFFFF})
                 for page, names in sorted(COUNTER_PAGES.items()):
                     self.send("RIG_COUNTERS", {"PAGE": page,
                                                **{n: self.counters.get(n, 0) for n in names}})

@@ -14,6 +14,7 @@ import pytest
 from crccheck.crc import Crc8SaeJ1850
 
 from ilcrig import protocol
+from ilcrig.errors import InputError
 from ilcrig.protocol import Codec, Command, FrameError, Op, ParamResult, State
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -89,6 +90,39 @@ def test_fault_bits_agree_with_the_dbc_comment_and_the_firmware():
     assert c_bits == {name: i for i, name in enumerate(protocol.FAULT_BITS)}
     assert protocol.fault_names(0b11) == "UNDERRUN, HEARTBEAT"
     assert protocol.fault_names(0) == "no fault bit"
+
+
+def test_fault_ext_bits_agree_with_the_dbc_comment():
+    comment = DB.get_message_by_name("RIG_COUNTERS").get_signal_by_name("FAULTS_EXT").comment
+    words = dict(re.findall(r"bit(\d) ([a-z ]+)", comment))
+    for i, name in enumerate(protocol.FAULT_EXT_BITS):
+        assert name.replace("_", " ").lower() in words[str(i)], (i, name, words)
+    header = (ROOT / "firmware" / "core" / "rig_proto.h").read_text()
+    assert re.search(r"#define RIG_PROTO_FAULT_EXT_WARP 0x0001u", header)
+
+
+def test_axis_streams_are_the_dbcs_with_the_axis_offset():
+    """Axis a's stream is axis 1's DBC message + 0x100 (a - 1), with its layout;
+    the node offset adds as for every id; RIG_FORCE is axis 1's alone."""
+    for stream in protocol.AXIS_STREAMS:
+        first = DB.get_message_by_name(stream)
+        for axis in range(1, protocol.AXES_MAX + 1):
+            name = protocol.axis_message(stream, axis)
+            m = DB.get_message_by_name(name)
+            assert m.frame_id == first.frame_id + 0x100 * (axis - 1), name
+            assert [(s.name, s.start, s.length, s.scale) for s in m.signals] == [
+                (s.name, s.start, s.length, s.scale) for s in first.signals], name
+            assert Codec(5).frame_id(name) == m.frame_id + 4
+    assert protocol.axis_message("RIG_DRIVE", 1) == "RIG_DRIVE"
+    assert protocol.axis_message("RIG_ACCEL", 3) == "RIG_ACCEL_3"
+    assert "RIG_FORCE_2" not in {m.name for m in DB.messages}
+    for bad in (0, 5, 1.0, True):
+        with pytest.raises(InputError, match="axis must be 1..4"):
+            protocol.axis_message("RIG_DRIVE", bad)
+    with pytest.raises(InputError, match="not a per-axis stream"):
+        protocol.axis_message("RIG_FORCE", 2)
+    assert protocol.ParamResult.BAD_AXIS == 7
+    assert DB.get_message_by_name("RIG_PARAM_REQUEST").get_signal_by_name("AXIS").start == 60
 
 
 def test_codec_round_trip_node_offset_and_typed_errors():

@@ -312,6 +312,31 @@ def test_every_parameter_of_the_dbc_can_be_read(channel):
     assert tgt.errors == []
 
 
+def test_parameters_of_an_axis_the_target_lacks(channel):
+    """Protocol 3: the host reads the target's AXES; a parameter of an axis
+    beyond them is refused before anything is sent, and a target's BAD_AXIS
+    (here a shared parameter with AXIS != 0, sent by hand) is named."""
+    tgt = FakeTarget(channel)
+    tgt.start()
+    try:
+        with _open(channel) as rig:
+            assert rig.axes == 1
+            assert rig.read_param("KP", axis=1) == pytest.approx(0.0028)
+            for bad in (0, 2, 1.5, True):
+                with pytest.raises(InputError, match=r"axis must be 1\.\.1 \(the target's axes\)"):
+                    rig.read_param("KP", axis=bad)
+            rig.axes = 2  # as if the target had two: the fake answers BAD_AXIS
+            with pytest.raises(RigError, match="target refused writing KP of axis 2: BAD_AXIS"):
+                rig.write_param("KP", 0.004, axis=2)
+            rig.axes = 1
+            assert rig.read_param("KP") == pytest.approx(0.0028)
+            with pytest.raises(RigError, match="refused writing LIMIT_WARP: UNSUPPORTED"):
+                rig.write_param("LIMIT_WARP", 5.0)
+    finally:
+        tgt.close()
+    assert tgt.errors == []
+
+
 def test_the_fake_targets_defaults_are_the_built_in_ones():
     """The stand-in answers with the built-in defaults (rigsim's one table), which
     are the linear rig's (hil/plants/linear.ini)."""
@@ -334,10 +359,13 @@ def test_the_fake_targets_defaults_are_the_built_in_ones():
 def test_counters_read_every_page_of_the_dbc(channel):
     """Rig.counters() returns every RIG_COUNTERS signal of the DBC's pages, the
     worst lateness (page 4, 32 bits) included, and the play still works after it
-    (the counters leave the filter again)."""
+    (the counters leave the filter again). A single-axis target sends no
+    FAULTS_EXT page (2 axes or more), and the host does not wait for one."""
     tgt = FakeTarget(channel)
     names = [s.name for s in protocol.load_database().get_message_by_name("RIG_COUNTERS").signals
-             if s.multiplexer_ids]
+             if s.multiplexer_ids and s.name != "FAULTS_EXT"]
+    assert protocol.counter_pages(2)[5] == ("FAULTS_EXT",)
+    assert 5 not in protocol.counter_pages()
     tgt.counters = {n: 11 * (k + 1) for k, n in enumerate(names)}
     tgt.counters["WORST_LATENESS_US"] = 70_000  # more than 16 bits hold
     tgt.start()

@@ -9,9 +9,14 @@ DUMP_TABLES is the tests/target/dump_tables program (the C side). Checked:
     PARAM_ID and the DBC's [min|max] as its range (raw units x scale);
   * the plant-file keys that share a range with a parameter have the DBC's
     [min|max] in the plant table;
-  * frame ids (node 1) and lengths, and the value tables CODE, OP, RESULT and
-    STATE, are those of the DBC;
-  * can_dbc/PROTOCOL.md's PARAM_ID table names the same ids and access.
+  * frame ids (node 1) and lengths of every axis, and the value tables CODE,
+    OP, RESULT and STATE, are those of the DBC; every axis's stream
+    RIG_<KIND>_<a> sits at RIG_<KIND>'s id + 0x100 (a - 1) with axis 1's
+    layout (the firmware packs every axis with axis 1's code);
+  * the worst-case bus loads of rig_busload.h, from the DBC's lengths, cycle
+    times and counter pages;
+  * can_dbc/PROTOCOL.md's PARAM_ID table names the same ids, access and
+    scope (a per-axis parameter's row says "per axis").
 Prints one line per mismatch and exits 1, or prints a summary and exits 0.
 """
 from __future__ import annotations
@@ -48,7 +53,8 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
     out = subprocess.run([dump_exe], capture_output=True, text=True, check=True).stdout
     rows = [line.split() for line in out.splitlines()]
     c_version = [int(r[1]) for r in rows if r[0] == "version"]
-    c_params = {r[1]: (int(r[2]), r[3], int(r[4]), int(r[5])) for r in rows if r[0] == "param"}
+    c_params = {r[1]: (int(r[2]), r[3], int(r[5]), int(r[6])) for r in rows if r[0] == "param"}
+    c_scope = {r[1]: r[4] for r in rows if r[0] == "param"}
     c_plant = {r[1]: (float(r[2]), float(r[3])) for r in rows if r[0] == "plant"}
     c_frames = {r[1]: (int(r[2]), int(r[3])) for r in rows if r[0] == "frame"}
     c_choices = {(r[1], r[2]): int(r[3]) for r in rows if r[0] == "choice"}
@@ -91,7 +97,24 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
             bad.append(f"{name}: id 0x{fid:03X} length {length} in C, "
                        f"0x{m.frame_id:03X} {m.length} in the DBC")
     if len(c_frames) != len(db.messages):
-        bad.append(f"{len(c_frames)} message kinds in C, {len(db.messages)} in the DBC")
+        bad.append(f"{len(c_frames)} frames in C, {len(db.messages)} in the DBC")
+
+    def layout(m: cantools.database.Message) -> list[tuple]:
+        return [(s.name, s.start, s.length, s.byte_order, s.is_signed, s.scale, s.offset,
+                 s.minimum, s.maximum, s.unit) for s in m.signals] + [m.length]
+
+    for m in db.messages:
+        kind = re.fullmatch(r"(RIG_[A-Z]+)_([2-9])", m.name)
+        if kind is None:
+            continue
+        first = db.get_message_by_name(kind.group(1))
+        if m.frame_id != first.frame_id + 0x100 * (int(kind.group(2)) - 1):
+            bad.append(f"{m.name}: id 0x{m.frame_id:03X}, not {kind.group(1)}'s "
+                       f"0x{first.frame_id:03X} + 0x100 * {int(kind.group(2)) - 1}")
+        if layout(m) != layout(first):
+            bad.append(f"{m.name}: its layout is not {kind.group(1)}'s")
+        if (m.senders, m.receivers) != (first.senders, first.receivers):
+            bad.append(f"{m.name}: sender or receivers are not {kind.group(1)}'s")
     for sig, msg_name in CHOICES.items():
         dbc = {str(v): int(k) for k, v in db.get_message_by_name(msg_name)
                .get_signal_by_name(sig).choices.items()}
@@ -107,17 +130,20 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
     def msg(name: str) -> cantools.database.Message:
         return db.get_message_by_name(name)
 
-    pages = len({i for s in msg("RIG_COUNTERS").signals for i in (s.multiplexer_ids or [])})
-    periodic2 = sum(2 * (1000 // msg(n).cycle_time) * frame_bits(msg(n).length) * k
-                    for n, k in (("RIG_STATUS", 1), ("RIG_COUNTERS", pages), ("RIG_HEARTBEAT", 1)))
+    # every page the DBC's multiplexer has; page 5 (FAULTS_EXT) only with 2 axes or more
+    all_pages = len({i for s in msg("RIG_COUNTERS").signals for i in (s.multiplexer_ids or [])})
     c_loads = [tuple(int(x) for x in r[1:]) for r in rows if r[0] == "busload"]
-    for rate, axes, valve, force, bits in c_loads:
+    for rate, axes, valve, force, accel, bits in c_loads:
+        pages = all_pages if axes > 1 else all_pages - 1
+        periodic2 = sum(2 * (1000 // msg(n).cycle_time) * frame_bits(msg(n).length) * k
+                        for n, k in (("RIG_STATUS", 1), ("RIG_COUNTERS", pages),
+                                     ("RIG_HEARTBEAT", 1)))
         streams = [("RIG_DRIVE", axes), ("RIG_RESPONSE", axes), ("RIG_VALVE", valve),
-                   ("RIG_FORCE", force)]
+                   ("RIG_FORCE", force), ("RIG_ACCEL", accel)]
         two_s = sum(k * frame_bits(msg(n).length) * rate for n, k in streams) + periodic2
         if bits != (two_s + 1) // 2:
-            bad.append(f"bus load at {rate} Hz, {axes} axes, valve {valve}, force {force}: "
-                       f"{bits} bit/s in C, {(two_s + 1) // 2} from the DBC")
+            bad.append(f"bus load at {rate} Hz, {axes} axes, valve {valve}, force {force}, "
+                       f"accel {accel}: {bits} bit/s in C, {(two_s + 1) // 2} from the DBC")
     if not c_loads:
         bad.append("dump_tables printed no bus load")
 
@@ -126,9 +152,10 @@ def main(dump_exe: str, dbc_path: str, protocol_md: str) -> int:
                 re.finditer(r"^\| (\d+) \| ([A-Z_]+) \| [^|]+ \| [^|]+ \| ([^|]+) \|$", doc, re.M)}
     for name, (pid, access, _lo, _hi) in c_params.items():
         row = doc_rows.get(name)
-        if row is None or row[0] != pid or ACCESS_WORDS[access] not in row[1]:
+        if (row is None or row[0] != pid or ACCESS_WORDS[access] not in row[1]
+                or (c_scope[name] == "AX") != ("per axis" in row[1])):
             bad.append(f"PROTOCOL.md: PARAM_ID table row of {name} (id {pid}, "
-                       f"{ACCESS_WORDS[access]!r}): {row}")
+                       f"{ACCESS_WORDS[access]!r}, scope {c_scope[name]}): {row}")
     if set(doc_rows) != set(c_params):
         bad.append(f"PROTOCOL.md: PARAM_ID table rows {sorted(doc_rows)}")
 

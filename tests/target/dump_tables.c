@@ -6,15 +6,17 @@
  *   plant KEY MIN MAX                      the plant table (rig_params.h)
  *   frame NAME ID LENGTH                   the message kinds of rig_proto.h
  *   choice SIGNAL NAME VALUE               the value tables the C enums use
- *   busload RATE AXES VALVE FORCE BITS     rig_busload_bits_per_s, worst case */
+ *   busload RATE AXES VALVE FORCE ACCEL BITS  rig_busload_bits_per_s, worst case
+ * A frame line is printed for every axis a kind has (rig_proto_id_axis),
+ * named as the DBC names it: RIG_DRIVE for axis 1, RIG_DRIVE_2 ... */
 #include <stdio.h>
 
 #include "rig_busload.h"
 #include "rig_params.h"
 #include "rig_target.h"
 
-#define DUMP_PARAM(NAME, field, id, access, min, max) \
-    printf("param %s %d %s %ld %ld\n", #NAME, (id), #access, (long)(min), (long)(max));
+#define DUMP_PARAM(NAME, field, id, access, scope, min, max) \
+    printf("param %s %d %s %s %ld %ld\n", #NAME, (id), #access, #scope, (long)(min), (long)(max));
 
 int main(void)
 {
@@ -32,6 +34,7 @@ int main(void)
         { "RIG_RESPONSE", RIG_MSG_RESPONSE },
         { "RIG_VALVE", RIG_MSG_VALVE },
         { "RIG_FORCE", RIG_MSG_FORCE },
+        { "RIG_ACCEL", RIG_MSG_ACCEL },
     };
     static const struct {
         const char *signal;
@@ -53,6 +56,7 @@ int main(void)
         { "RESULT", "BUSY", RIG_PARAM_BUSY },
         { "RESULT", "UNSUPPORTED", RIG_PARAM_UNSUPPORTED },
         { "RESULT", "BAD_OP", RIG_PARAM_BAD_OP },
+        { "RESULT", "BAD_AXIS", RIG_PARAM_BAD_AXIS },
         { "STATE", "IDLE", RIG_STATE_IDLE },
         { "STATE", "ARMED", RIG_STATE_ARMED },
         { "STATE", "RUNNING", RIG_STATE_RUNNING },
@@ -60,10 +64,12 @@ int main(void)
         { "STATE", "FAULT", RIG_STATE_FAULT },
     };
     static const rig_busload_cfg_t loads[] = {
-        { 1000u, 1u, 0u, 0u }, { 5000u, 1u, 1u, 1u }, { 1001u, 1u, 1u, 0u },
-        { 250u, 1u, 0u, 1u },  { 1000u, 4u, 0u, 0u },
+        { 1000u, 1u, 0u, 0u, 0u }, { 5000u, 1u, 1u, 1u, 0u }, { 1001u, 1u, 1u, 0u, 0u },
+        { 250u, 1u, 0u, 1u, 0u },  { 1000u, 4u, 0u, 0u, 0u }, { 500u, 4u, 2u, 0u, 4u },
+        { 1000u, 2u, 0u, 0u, 1u },
     };
     unsigned k;
+    uint8_t a;
     printf("version %d\n", RIG_PROTO_VERSION);
     RIG_PROTO_PARAM_LIST(DUMP_PARAM)
     for (k = 0u; k < (unsigned)RIG_P_COUNT; ++k) {
@@ -71,16 +77,27 @@ int main(void)
                rig_param_table[k].max);
     }
     for (k = 0u; k < sizeof frames / sizeof frames[0]; ++k) {
-        printf("frame %s %lu %u\n", frames[k].name, (unsigned long)rig_proto_id(frames[k].msg, 1u),
-               (unsigned)rig_proto_dlc(frames[k].msg));
+        for (a = 0u; a < RIG_PROTO_AXES_MAX; ++a) {
+            const uint32_t id = rig_proto_id_axis(frames[k].msg, a, 1u);
+            if (id == 0u) {
+                continue;
+            }
+            if (a == 0u) {
+                printf("frame %s %lu %u\n", frames[k].name, (unsigned long)id,
+                       (unsigned)rig_proto_dlc(frames[k].msg));
+            } else {
+                printf("frame %s_%u %lu %u\n", frames[k].name, (unsigned)a + 1u, (unsigned long)id,
+                       (unsigned)rig_proto_dlc(frames[k].msg));
+            }
+        }
     }
     for (k = 0u; k < sizeof choices / sizeof choices[0]; ++k) {
         printf("choice %s %s %d\n", choices[k].signal, choices[k].name, choices[k].value);
     }
     for (k = 0u; k < sizeof loads / sizeof loads[0]; ++k) {
-        printf("busload %lu %u %u %u %llu\n", (unsigned long)loads[k].rate_hz,
+        printf("busload %lu %u %u %u %u %llu\n", (unsigned long)loads[k].rate_hz,
                (unsigned)loads[k].axes, (unsigned)loads[k].valve, (unsigned)loads[k].force,
-               (unsigned long long)rig_busload_bits_per_s(&loads[k]));
+               (unsigned)loads[k].accel, (unsigned long long)rig_busload_bits_per_s(&loads[k]));
     }
     return 0;
 }

@@ -11,10 +11,16 @@
 #include "rig_can.h"
 #include "rig_target.h"
 
+static uint64_t load_accel(uint32_t rate_hz, uint8_t axes, uint8_t valve, uint8_t force,
+                           uint8_t accel)
+{
+    const rig_busload_cfg_t c = { rate_hz, axes, valve, force, accel };
+    return rig_busload_bits_per_s(&c);
+}
+
 static uint64_t load(uint32_t rate_hz, uint8_t axes, uint8_t valve, uint8_t force)
 {
-    const rig_busload_cfg_t c = { rate_hz, axes, valve, force };
-    return rig_busload_bits_per_s(&c);
+    return load_accel(rate_hz, axes, valve, force, 0u);
 }
 
 static void test_frame_bits(void **state)
@@ -50,11 +56,26 @@ static void test_single_axis(void **state)
 static void test_four_axes(void **state)
 {
     (void)state;
-    /* the four-poster issue's figure: 4 axes at 1 kHz, two samples a frame, with status */
-    assert_int_equal(load(1000u, 4u, 0u, 0u), 559950u);
-    assert_int_equal(rig_busload_permille(load(1000u, 4u, 0u, 0u), 1000000u), 560u);
-    assert_int_equal(load(2000u, 4u, 0u, 0u), 1099950u); /* 110 %: cannot run */
-    assert_int_equal(rig_busload_permille(load(1000u, 4u, 0u, 0u), 500000u), 1120u);
+    /* the four-poster issue's figure: 4 axes at 1 kHz, two samples a frame, with
+     * status: 8 streams at 500 frames/s, status 20/s, 6 counter pages (page 5,
+     * FAULTS_EXT, with 2 axes or more) 120/s, heartbeat 50/s */
+    assert_int_equal(load(1000u, 4u, 0u, 0u),
+                     8u * 500u * 135u + 20u * 135u + 120u * 135u + 50u * 75u);
+    assert_int_equal(load(1000u, 4u, 0u, 0u), 562650u);
+    assert_int_equal(rig_busload_permille(load(1000u, 4u, 0u, 0u), 1000000u), 563u);
+    assert_int_equal(load(2000u, 4u, 0u, 0u), 1102650u); /* 110 %: cannot run */
+    assert_int_equal(rig_busload_permille(load(1000u, 4u, 0u, 0u), 500000u), 1125u);
+    /* page 5 comes with the second axis */
+    assert_int_equal(load(1000u, 2u, 0u, 0u) - load(1000u, 1u, 0u, 0u),
+                     2u * 500u * 135u + 20u * 135u);
+    /* the remote sensors: 4 more streams; 83 % at 1 kHz, 42.8 % at 500 Hz */
+    assert_int_equal(load_accel(1000u, 4u, 0u, 0u, 4u), 832650u);
+    assert_int_equal(load_accel(500u, 4u, 0u, 0u, 4u), 427650u);
+    assert_int_equal(rig_busload_permille(427650u, 1000000u), 428u);
+    assert_int_equal(
+        rig_busload_fits(&(const rig_busload_cfg_t){ 1000u, 4u, 0u, 0u, 4u }, 1000000u), 0);
+    assert_int_equal(rig_busload_fits(&(const rig_busload_cfg_t){ 500u, 4u, 0u, 0u, 4u }, 1000000u),
+                     1);
 }
 
 static void test_cycles_are_the_dbc_s(void **state)

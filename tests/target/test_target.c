@@ -75,11 +75,13 @@ static rig_target_result_t drive(fx_t *f, int32_t s0, int32_t s1)
                 rig_proto_encode_drive(rig_proto_id(RIG_MSG_DRIVE, 1u), &d, buf));
 }
 
-/* Sends a parameter request and returns the ack (RESULT and value). */
-static struct rig_can_rig_param_ack_t param(fx_t *f, uint8_t op, uint8_t id, int32_t v)
+/* Sends a parameter request for 0-based axis `axis` and returns the ack
+ * (RESULT and value), whose AXIS must echo it. */
+static struct rig_can_rig_param_ack_t param_axis(fx_t *f, uint8_t op, uint8_t id, uint8_t axis,
+                                                 int32_t v)
 {
     uint8_t buf[8];
-    rig_proto_param_t p = { 0u, op, id, v, 0u };
+    rig_proto_param_t p = { 0u, op, id, axis, v, 0u };
     struct rig_can_rig_param_ack_t a;
     const fake_frame_t *fr;
     uint32_t before = f->port.n;
@@ -95,12 +97,19 @@ static struct rig_can_rig_param_ack_t param(fx_t *f, uint8_t op, uint8_t id, int
     assert_int_equal(rig_can_rig_param_ack_unpack(&a, fr->data, fr->len), 0);
     assert_int_equal(a.op, op);
     assert_int_equal(a.param_id, id);
+    assert_int_equal(a.axis, axis);
     return a;
 }
 
+/* Sends a parameter request (axis 1, AXIS 0) and returns the ack. */
+static struct rig_can_rig_param_ack_t param(fx_t *f, uint8_t op, uint8_t id, int32_t v)
+{
+    return param_axis(f, op, id, 0u, v);
+}
+
 /* The ack's value signal, whichever PARAM_ID it carries. */
-#define ACK_FIELD(NAME, field, id, access, min, max) \
-    case (id):                                       \
+#define ACK_FIELD(NAME, field, id, access, scope, min, max) \
+    case (id):                                              \
         return a.field;
 static int32_t ack_value_of(struct rig_can_rig_param_ack_t a)
 {
@@ -714,7 +723,8 @@ static void test_parameter_ranges_at_the_edges(void **state)
         rig_proto_param_access_t access;
         int64_t min, max;
     } rows[] = {
-#define ROW(NAME, field, id, access, min, max) { (id), RIG_PARAM_ACCESS_##access, (min), (max) },
+#define ROW(NAME, field, id, access, scope, min, max) \
+    { (id), RIG_PARAM_ACCESS_##access, (min), (max) },
         RIG_PROTO_PARAM_LIST(ROW)
 #undef ROW
     };
@@ -727,6 +737,9 @@ static void test_parameter_ranges_at_the_edges(void **state)
             a = param(f, RIG_PARAM_OP_WRITE, rows[k].id, (int32_t)rows[k].min);
             assert_int_equal(a.result, RIG_PARAM_READ_ONLY);
             continue;
+        }
+        if ((rows[k].id == RIG_PARAM_LIMIT_WARP) || (rows[k].id == RIG_PARAM_STREAM_ACCEL)) {
+            continue; /* two axes or more (test_protocol_3_on_one_axis) */
         }
         ++writable;
         reinit_with_plant(f, "actuator.stroke_mm = 1000\nlimits.velocity_mm_s = 10000\n"
@@ -922,6 +935,121 @@ static void test_lateness_worst_and_late_ticks(void **state)
     assert_int_equal(count_id(f, RIG_CAN_RIG_COUNTERS_FRAME_ID), RIG_PROTO_COUNTER_PAGES);
 }
 
+/* Protocol 3 on this single-axis target: AXES reads 1; a per-axis parameter
+ * of an axis it does not have, and a shared one with AXIS != 0, answer
+ * BAD_AXIS with the value 0 and change nothing; the warp limit and the
+ * remote sensors need more axes (UNSUPPORTED, but STREAM_ACCEL = 0); the
+ * status says no fault axis and the counters have no page 5. */
+static void test_protocol_3_on_one_axis(void **state)
+{
+    fx_t *f = *state;
+    struct rig_can_rig_param_ack_t a;
+    struct rig_can_rig_status_t st;
+    const int64_t kp = f->t.coeffs.gains.kp_n;
+    uint32_t k;
+    a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_AXES, 0);
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    assert_int_equal(ack_value_of(a), 1);
+    a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_PROTOCOL_VERSION, 0);
+    assert_int_equal(ack_value_of(a), 3);
+    for (k = 1u; k < 16u; ++k) {
+        const uint32_t rejects = f->t.cnt.param_rejects;
+        a = param_axis(f, RIG_PARAM_OP_WRITE, RIG_PARAM_KP, (uint8_t)k, 1000000);
+        assert_int_equal(a.result, RIG_PARAM_BAD_AXIS);
+        assert_int_equal(ack_value_of(a), 0);
+        a = param_axis(f, RIG_PARAM_OP_READ, RIG_PARAM_KP, (uint8_t)k, 0);
+        assert_int_equal(a.result, RIG_PARAM_BAD_AXIS);
+        a = param_axis(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, (uint8_t)k, 500);
+        assert_int_equal(a.result, RIG_PARAM_BAD_AXIS);
+        assert_int_equal(f->t.cnt.param_rejects, rejects + 3u);
+    }
+    assert_int_equal(f->t.coeffs.gains.kp_n, kp);
+    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_KP, 1000000); /* axis 1 is AXIS 0 */
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    assert_int_equal(f->t.coeffs.gains.kp_n, 1000000);
+    for (k = 0u; k <= 1000000u; k += 250000u) {
+        a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, (int32_t)k);
+        assert_int_equal(a.result, RIG_PARAM_UNSUPPORTED);
+        assert_int_equal(ack_value_of(a), 0);
+    }
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_ACCEL, 1);
+    assert_int_equal(a.result, RIG_PARAM_UNSUPPORTED);
+    assert_int_equal(ack_value_of(a), 0);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_ACCEL, 0);
+    assert_int_equal(a.result, RIG_PARAM_OK);
+    a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_ACCEL, 2);
+    assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
+    f->port.n = 0u;
+    rig_target_status_now(&f->t, f->now);
+    assert_int_equal(count_id(f, RIG_CAN_RIG_COUNTERS_FRAME_ID), RIG_PROTO_COUNTER_PAGES);
+    assert_null(last_counters_page(f, RIG_PROTO_COUNTER_PAGE_EXT));
+    assert_int_equal(f->port.frames[0].id, RIG_CAN_RIG_STATUS_FRAME_ID);
+    assert_int_equal(rig_can_rig_status_unpack(&st, f->port.frames[0].data, f->port.frames[0].len),
+                     0);
+    assert_int_equal(st.fault_axis, 0u);
+}
+
+/* The per-axis ids (protocol 3): axis a's streams at axis 1's id + 0x100 (a - 1),
+ * combined with the node as every id; a target of N axes takes the streams of
+ * its N axes and nothing of the others; RIG_FORCE and the rest are axis 1's. */
+static void test_axis_ids(void **state)
+{
+    uint8_t axis = 9u, a, n;
+    (void)state;
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_DRIVE, 1u, 1u), RIG_CAN_RIG_DRIVE_2_FRAME_ID);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_RESPONSE, 2u, 1u), RIG_CAN_RIG_RESPONSE_3_FRAME_ID);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_VALVE, 3u, 1u), RIG_CAN_RIG_VALVE_4_FRAME_ID);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_ACCEL, 0u, 1u), RIG_CAN_RIG_ACCEL_FRAME_ID);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_ACCEL, 3u, 5u), RIG_CAN_RIG_ACCEL_4_FRAME_ID + 4u);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_DRIVE, 4u, 1u), 0u);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_FORCE, 1u, 1u), 0u);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_COMMAND, 1u, 1u), 0u);
+    assert_int_equal(rig_proto_id_axis(RIG_MSG_STATUS, 0u, 3u), RIG_CAN_RIG_STATUS_FRAME_ID + 2u);
+    for (n = 1u; n <= RIG_PROTO_AXES_MAX; ++n) {
+        for (a = 0u; a < RIG_PROTO_AXES_MAX; ++a) {
+            const rig_msg_t want = (a < n) ? RIG_MSG_DRIVE : RIG_MSG_UNKNOWN;
+            assert_int_equal(
+                rig_proto_classify_axis(rig_proto_id_axis(RIG_MSG_DRIVE, a, 7u), 7u, n, &axis),
+                want);
+            assert_int_equal(axis, (a < n) ? a : 0u);
+            assert_int_equal(
+                rig_proto_classify_axis(rig_proto_id_axis(RIG_MSG_DRIVE, a, 7u), 8u, n, &axis),
+                RIG_MSG_UNKNOWN);
+        }
+        /* axis 2's force slot and an axis-5 drive are no one's */
+        assert_int_equal(rig_proto_classify_axis(RIG_CAN_RIG_FORCE_FRAME_ID + 0x100u, 1u, n, &axis),
+                         RIG_MSG_UNKNOWN);
+        assert_int_equal(rig_proto_classify_axis(RIG_CAN_RIG_DRIVE_FRAME_ID + 0x400u, 1u, n, &axis),
+                         RIG_MSG_UNKNOWN);
+        assert_int_equal(rig_proto_classify_axis(RIG_CAN_RIG_COMMAND_FRAME_ID, 1u, n, &axis),
+                         RIG_MSG_COMMAND);
+        assert_int_equal(axis, 0u);
+    }
+    /* every axis's stream frame: axis 1's packer with the axis's id in the CRC */
+    {
+        uint8_t buf[8];
+        rig_proto_stream_t in = { 5u, 0xABCDEu, { MM(12), -MM(3) } }, out;
+        const uint32_t id = rig_proto_id_axis(RIG_MSG_ACCEL, 2u, 1u);
+        assert_int_equal(rig_proto_encode_accel(id, &in, buf), 8);
+        assert_true(rig_proto_crc_ok(id, buf, 8u));
+        assert_false(rig_proto_crc_ok(RIG_CAN_RIG_ACCEL_FRAME_ID, buf, 8u));
+        assert_int_equal(rig_proto_decode_accel(buf, 8u, &out), 0);
+        assert_int_equal(out.counter, 5u);
+        assert_int_equal(out.seq, 0xABCDEu);
+        assert_int_equal(out.sample[0], MM(12));
+        assert_int_equal(out.sample[1], -MM(3));
+        assert_int_equal(
+            rig_proto_encode_response(rig_proto_id_axis(RIG_MSG_RESPONSE, 3u, 1u), &in, buf), 8);
+        assert_int_equal(rig_proto_decode_response(buf, 8u, &out), 0);
+        assert_int_equal(out.sample[1], -MM(3));
+        assert_int_equal(rig_proto_decode_accel(buf, 7u, &out), -1);
+    }
+    /* one axis: axis 2's drive is an unknown id, as in protocol 2 */
+    assert_int_equal(rig_proto_classify(RIG_CAN_RIG_DRIVE_2_FRAME_ID, 1u), RIG_MSG_UNKNOWN);
+    assert_int_equal(rig_proto_classify(RIG_CAN_RIG_ACCEL_FRAME_ID, 1u), RIG_MSG_ACCEL);
+}
+
 static void test_proto_scaling_edges(void **state)
 {
     (void)state;
@@ -943,6 +1071,7 @@ static void test_proto_scaling_edges(void **state)
         int32_t r;
         for (r = -32768; r <= 32767; ++r) { /* wire -> Q16 -> wire is exact */
             assert_int_equal(rig_proto_mm_to_wire(rig_proto_mm_from_wire((int16_t)r)), r);
+            assert_int_equal(rig_proto_accel_to_wire(rig_proto_accel_from_wire((int16_t)r)), r);
         }
     }
 }
@@ -975,6 +1104,8 @@ int main(void)
         cmocka_unit_test_setup(test_limit_writes_never_above_the_plant_file, setup),
         cmocka_unit_test_setup(test_status_period_and_content, setup),
         cmocka_unit_test_setup(test_lateness_worst_and_late_ticks, setup),
+        cmocka_unit_test_setup(test_protocol_3_on_one_axis, setup),
+        cmocka_unit_test_setup(test_axis_ids, setup),
         cmocka_unit_test_setup(test_proto_scaling_edges, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

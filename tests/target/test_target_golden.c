@@ -131,7 +131,7 @@ static void drive(sess_t *s, int32_t s0, int32_t s1)
 static void param(sess_t *s, uint8_t op, uint8_t id, int32_t v)
 {
     uint8_t buf[8];
-    rig_proto_param_t p = { 0u, op, id, v, 0u };
+    rig_proto_param_t p = { 0u, op, id, 0u, v, 0u };
     p.counter = s->ctr[RIG_MSG_PARAM_REQUEST]++;
     feed(s, RIG_MSG_PARAM_REQUEST, buf,
          rig_proto_encode_param(rig_proto_id(RIG_MSG_PARAM_REQUEST, 1u), false, &p, buf));
@@ -236,9 +236,9 @@ static void run_session(sess_t *s, const char *name)
         ticks(s, 1200u, true);
         assert_int_equal(rig_target_state(&s->t), RIG_STATE_DONE);
     } else if (strcmp(name, "params") == 0) { /* every parameter read, a write or two */
-#define READ_PARAM(NAME, field, id, access, min, max)  \
-    if ((id) != RIG_PARAM_PROTOCOL_VERSION) {          \
-        param(s, RIG_PARAM_OP_READ, (uint8_t)(id), 0); \
+#define READ_PARAM(NAME, field, id, access, scope, min, max) \
+    if ((id) != RIG_PARAM_PROTOCOL_VERSION) {                \
+        param(s, RIG_PARAM_OP_READ, (uint8_t)(id), 0);       \
     }
         RIG_PROTO_PARAM_LIST(READ_PARAM)
 #undef READ_PARAM

@@ -303,7 +303,7 @@ int rig_params_to_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, size
     c->heartbeat_timeout_ms = (uint32_t)v[RIG_P_HEARTBEAT_MS];
     c->bus_bitrate = (uint32_t)v[RIG_P_BUS_BITRATE];
     {
-        const rig_busload_cfg_t bl = { c->rate_hz, 1u, 0u, 0u };
+        const rig_busload_cfg_t bl = { c->rate_hz, 1u, 0u, 0u, 0u };
         if (!rig_busload_fits(&bl, c->bus_bitrate)) {
             const uint64_t bits = rig_busload_bits_per_s(&bl);
             return rig_params_fail(err, errlen,

@@ -366,7 +366,7 @@ int main(int argc, char **argv)
         rig_rt_setup("rigtarget", (int)rt_priority, (int)cpu, &rt);
     }
     {
-        const rig_busload_cfg_t bl = { coeffs.rate_hz, 1u, 0u, 0u };
+        const rig_busload_cfg_t bl = { coeffs.rate_hz, 1u, 0u, 0u, 0u };
         busload = rig_busload_permille(rig_busload_bits_per_s(&bl),
                                        coeffs.bus_bitrate ? coeffs.bus_bitrate
                                                           : RIG_BUSLOAD_NOMINAL_BITRATE);

@@ -33,7 +33,7 @@ from cantools.database.can import Database, Message
 from numpy.typing import NDArray
 
 from ilcrig import _files
-from ilcrig.errors import RigError
+from ilcrig.errors import InputError, RigError
 
 __all__ = [
     "FAULT_BITS",
@@ -45,6 +45,7 @@ __all__ = [
     "Op",
     "ParamResult",
     "State",
+    "axis_message",
     "counter_pages",
     "crc8",
     "cycle_time_s",
@@ -152,7 +153,16 @@ _RESULT = _enum_values(
     "ParamResult",
     "RIG_PARAM_ACK",
     "RESULT",
-    ("OK", "UNKNOWN_PARAM", "OUT_OF_RANGE", "READ_ONLY", "BUSY", "UNSUPPORTED", "BAD_OP"),
+    (
+        "OK",
+        "UNKNOWN_PARAM",
+        "OUT_OF_RANGE",
+        "READ_ONLY",
+        "BUSY",
+        "UNSUPPORTED",
+        "BAD_OP",
+        "BAD_AXIS",
+    ),
 )
 
 
@@ -194,6 +204,7 @@ class ParamResult(enum.IntEnum):
     BUSY = _RESULT["BUSY"]
     UNSUPPORTED = _RESULT["UNSUPPORTED"]
     BAD_OP = _RESULT["BAD_OP"]
+    BAD_AXIS = _RESULT["BAD_AXIS"]
 
 
 #: Fault cause bits of ``RIG_STATUS.FAULTS``, bit 0 first. A bit field has no
@@ -209,6 +220,45 @@ FAULT_BITS: tuple[str, ...] = (
     "ABORT",
     "BUFFER_OVERFLOW",
 )
+
+#: Fault cause bits of ``RIG_COUNTERS.FAULTS_EXT`` (page 5, a target of 2 axes
+#: or more; protocol 3), bit 0 first, as the DBC comment has them.
+FAULT_EXT_BITS: tuple[str, ...] = ("WARP_LIMIT",)
+
+#: The largest number of axes one target runs (PROTOCOL.md, "Node and axis ids").
+AXES_MAX = 4
+
+#: The per-axis streams: axis 1's DBC name; axis a's is ``<name>_<a>``.
+AXIS_STREAMS: tuple[str, ...] = ("RIG_DRIVE", "RIG_RESPONSE", "RIG_VALVE", "RIG_ACCEL")
+
+
+def axis_message(stream: str, axis: int) -> str:
+    """The DBC name of a per-axis stream of one axis.
+
+    Parameters
+    ----------
+    stream : str
+        Axis 1's message, one of :data:`AXIS_STREAMS` (e.g. ``"RIG_DRIVE"``).
+    axis : int
+        1..:data:`AXES_MAX`.
+
+    Returns
+    -------
+    str
+        ``stream`` for axis 1, ``f"{stream}_{axis}"`` otherwise (``RIG_DRIVE_2``).
+
+    Raises
+    ------
+    InputError
+        Not a per-axis stream, or no such axis.
+    """
+    if stream not in AXIS_STREAMS:
+        raise InputError(
+            f"{stream!r} is not a per-axis stream; those are {', '.join(AXIS_STREAMS)}"
+        )
+    if isinstance(axis, bool) or not isinstance(axis, int) or not 1 <= axis <= AXES_MAX:
+        raise InputError(f"axis must be 1..{AXES_MAX}, got {axis!r}")
+    return stream if axis == 1 else f"{stream}_{axis}"
 
 
 def fault_names(faults: int) -> str:
@@ -250,20 +300,28 @@ def _multiplexed(message: str) -> dict[str, int]:
     return out
 
 
-@functools.lru_cache(maxsize=1)
-def counter_pages() -> dict[int, tuple[str, ...]]:
-    """``RIG_COUNTERS``' pages: page number -> its signals, from the DBC's multiplexer.
+@functools.lru_cache(maxsize=8)
+def counter_pages(axes: int = 1) -> dict[int, tuple[str, ...]]:
+    """``RIG_COUNTERS``' pages a target sends: page number -> its signals.
+
+    From the DBC's multiplexer; the page of ``FAULTS_EXT`` comes from a
+    target of 2 axes or more only (PROTOCOL.md).
+
+    Parameters
+    ----------
+    axes : int, optional
+        The target's axes (its ``AXES`` parameter), default 1.
 
     Returns
     -------
     dict of int to tuple of str
         e.g. ``{0: ("CRC_ERRORS", "COUNTER_ERRORS", "LOST_FRAMES"), ...,
-        4: ("WORST_LATENESS_US",)}``, in page order.
+        4: ("WORST_LATENESS_US",)}`` for one axis, in page order.
     """
     pages: dict[int, list[str]] = {}
     for name, page in _multiplexed("RIG_COUNTERS").items():
         pages.setdefault(page, []).append(name)
-    return {p: tuple(pages[p]) for p in sorted(pages)}
+    return {p: tuple(pages[p]) for p in sorted(pages) if axes > 1 or "FAULTS_EXT" not in pages[p]}
 
 
 def param_range(name: str) -> tuple[float, float]:

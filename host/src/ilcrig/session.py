@@ -629,6 +629,8 @@ class Rig:
             )
         self.rate_hz = float(self.read_param("RATE_HZ"))
         self.capacity = int(self.read_param("BUFFER_CAPACITY"))
+        #: The target's axes (its AXES parameter, protocol 3).
+        self.axes = int(self.read_param("AXES"))
         if heartbeat_timeout_ms is not None:
             self.write_param("HEARTBEAT_TIMEOUT", int(heartbeat_timeout_ms))
         if self.capacity <= 2 * _WINDOW_MARGIN:
@@ -860,10 +862,19 @@ class Rig:
 
     # ---------------------------------------------------------------- parameters
 
-    def _param(self, op: Op, name: str, value: int) -> float:
+    def _param(self, op: Op, name: str, value: int, axis: int = 1) -> float:
         ids = protocol.param_ids()
         if name not in ids:
             raise InputError(f"unknown target parameter {name!r}; known: {', '.join(ids)}")
+        if (
+            isinstance(axis, bool)
+            or not isinstance(axis, int)
+            or not 1 <= axis <= getattr(self, "axes", protocol.AXES_MAX)
+        ):
+            raise InputError(
+                f"axis must be 1..{getattr(self, 'axes', protocol.AXES_MAX)} "
+                f"(the target's axes), got {axis!r}"
+            )
         pid = ids[name]
         self._drain()
         ack: dict[str, int] = {}
@@ -871,7 +882,7 @@ class Rig:
             self._send(
                 self._frame(
                     "RIG_PARAM_REQUEST",
-                    {"OP": int(op), "PARAM_ID": pid, name: value},
+                    {"OP": int(op), "PARAM_ID": pid, "AXIS": axis - 1, name: value},
                     scaling=False,
                 )
             )
@@ -881,6 +892,7 @@ class Rig:
                         d.name == "RIG_PARAM_ACK"
                         and d.signals["PARAM_ID"] == pid
                         and d.signals["OP"] == op
+                        and d.signals["AXIS"] == axis - 1
                     ),
                     f"RIG_PARAM_ACK for {name}",
                 )
@@ -891,12 +903,13 @@ class Rig:
         result = ack["RESULT"]
         if result != ParamResult.OK:
             why = ParamResult(result).name if result in ParamResult._value2member_map_ else result
+            where = f" of axis {axis}" if axis != 1 else ""
             raise RigError(
-                f"target refused {'writing' if op == Op.WRITE else 'reading'} {name}: {why}"
+                f"target refused {'writing' if op == Op.WRITE else 'reading'} {name}{where}: {why}"
             )
         return float(ack[name]) * self.codec.scale("RIG_PARAM_ACK", name)
 
-    def read_param(self, name: str) -> float:
+    def read_param(self, name: str, *, axis: int = 1) -> float:
         """Read a target parameter (physical units of the DBC).
 
         Parameters
@@ -905,6 +918,9 @@ class Rig:
             Any parameter of the DBC's ``RIG_PARAM_REQUEST`` multiplexer, e.g.
             ``"RATE_HZ"``, ``"KP"``, ``"BUFFER_CAPACITY"``,
             ``"HEARTBEAT_TIMEOUT"``.
+        axis : int, optional
+            1..:attr:`axes`: the axis of a per-axis parameter (PROTOCOL.md
+            marks them), default 1; a shared parameter takes 1.
 
         Returns
         -------
@@ -915,9 +931,9 @@ class Rig:
         InputError
             `name` is not a parameter of the protocol.
         """
-        return self._param(Op.READ, name, 0)
+        return self._param(Op.READ, name, 0, axis)
 
-    def write_param(self, name: str, value: float) -> float:
+    def write_param(self, name: str, value: float, *, axis: int = 1) -> float:
         """Write a target parameter; return the value in effect.
 
         Parameters
@@ -926,6 +942,8 @@ class Rig:
             See :meth:`read_param`.
         value : float
             In the DBC's physical unit of the parameter.
+        axis : int, optional
+            See :meth:`read_param`.
 
         Returns
         -------
@@ -942,14 +960,15 @@ class Rig:
                 f"unknown target parameter {name!r}; known: {', '.join(protocol.param_ids())}"
             )
         raw = int(round(value / self.codec.scale("RIG_PARAM_REQUEST", name)))
-        return self._param(Op.WRITE, name, raw)
+        return self._param(Op.WRITE, name, raw, axis)
 
     def counters(self) -> dict[str, int]:
         """The target's counters: one complete set of ``RIG_COUNTERS`` pages.
 
         Listens to ``RIG_COUNTERS`` (left out of the filter otherwise) until
-        every page of the DBC's multiplexer has arrived; the target sends them
-        all every 50 ms.
+        every page a target of :attr:`axes` axes sends has arrived
+        (:func:`ilcrig.protocol.counter_pages`); the target sends them all
+        every 50 ms.
 
         Returns
         -------
@@ -965,7 +984,7 @@ class Rig:
         NoTargetError
             Not every page within :attr:`timeout_s`.
         """
-        names = {n for page in protocol.counter_pages().values() for n in page}
+        names = {n for page in protocol.counter_pages(self.axes).values() for n in page}
         out: dict[str, int] = {}
 
         def complete(d: Decoded) -> bool:
