@@ -29,18 +29,18 @@ set_tests_properties(core.ref_vs_core PROPERTIES TIMEOUT 900)
 # The coupled specimen of issue #18 (a rigid body on 2..4 platens, tyre
 # lift-off) in double: its own executable, so that the ref_vs_core compile does
 # not grow; checked against the host's car (statics, modes) and the analytic
-# beam, then the four-poster (MIDSIZE on four linear.ini axes) and the
-# two-poster beam (two axes) of the core's rig_axes against the reference's
-# N axes + specimen integrated together (a raised sine and the standard road
-# on axis 1). Its signals go to their own folder: ctest -j may run
+# beam, then the shipped plant files hil/plants/four-poster.ini (MIDSIZE on
+# four linear.ini platens) and two-poster.ini (the beam on two), each through
+# rig_params_load and rig_params_to_axes into the core's rig_axes, against the
+# reference's N axes + specimen built from the same parsed values and
+# integrated together (a raised sine and the standard road on axis 1). Its signals go to their own folder: ctest -j may run
 # core.ref_vs_core's writer at the same time.
 add_executable(ref_coupled ${CMAKE_CURRENT_LIST_DIR}/ref_coupled.cpp)
 set_target_properties(ref_coupled PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 target_include_directories(ref_coupled SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
-target_include_directories(ref_coupled PRIVATE ${CMAKE_SOURCE_DIR}/tests/c) # specimens.h
 target_compile_options(ref_coupled PRIVATE -O2 -Wall -Wextra -Werror)
 target_link_libraries(ref_coupled PRIVATE rig_params)
 set(RIG_REF_COUPLED_SIGNALS ${CMAKE_BINARY_DIR}/ref-signals-coupled)
 add_test(NAME core.ref_coupled
-         COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_COUPLED_SIGNALS}' && '$<TARGET_FILE:ref_coupled>' --signals '${RIG_REF_COUPLED_SIGNALS}' '${CMAKE_SOURCE_DIR}/hil/plants/linear.ini'")
+         COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_COUPLED_SIGNALS}' && '$<TARGET_FILE:ref_coupled>' --signals '${RIG_REF_COUPLED_SIGNALS}' '${CMAKE_SOURCE_DIR}/hil/plants/four-poster.ini' '${CMAKE_SOURCE_DIR}/hil/plants/two-poster.ini'")
 set_tests_properties(core.ref_coupled PROPERTIES TIMEOUT 300)

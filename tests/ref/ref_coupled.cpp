@@ -1,11 +1,16 @@
 // ref_coupled.cpp - the coupled-specimen reference (ref_specimen.hpp) checked
 // on its own, then the fixed-point core's coupled axes (rig_axes_step)
-// against it (issue #18, plan18 section 3). The specimens are the C tests'
-// (tests/c/specimens.h): the host's mid-size car (ilcrig._fourposter.MIDSIZE)
-// and the two-poster beam; an analytic symmetric beam for the modes.
+// against it (issue #18, plan18 section 3). The specimens are the shipped
+// plant files' (usage: ref_coupled --signals DIR FOUR-POSTER.ini
+// TWO-POSTER.ini; ctest passes hil/plants/four-poster.ini, the host's mid-size
+// car ilcrig._fourposter.MIDSIZE, and hil/plants/two-poster.ini, the beam),
+// read by the reference from the parsed plant file's values in engineering
+// units (rig_params_load, rig_params_axis_view), never from the core's
+// coefficients; an analytic symmetric beam for the modes.
 //
 // The specimen alone (platens as functions of time):
-//  - static tyre loads equal the host's Car.static_tyre_load_n();
+//  - four-poster.ini's static tyre loads equal the host's
+//    Car.static_tyre_load_n() (its formula on MIDSIZE's values, written here);
 //  - the linearised modes equal the host's documented ones (heave 1.21, pitch
 //    1.30, roll 1.65, wheel hop 11.6-12.4 Hz; damping 0.30, 0.29, 0.38,
 //    0.36-0.39) within 1 %, and the beam's the analytic ones;
@@ -15,28 +20,33 @@
 //    1e-3 of the driven one's rms; a held body would give 1e-12, the rounding);
 //  - a fast drop of a platen lifts its tyre off, a slow one does not.
 //
-// The rig (usage: ref_coupled --signals DIR PLANT.ini, a linear-actuator
-// plant without oil column or own specimen: linear.ini): N axes of the plant
-// file's VALUES (ref_axis.hpp: the continuous valve eq. 2-4 and actuator eq. 5
-// with the specimen's reaction F on the piston, v' += 1000 F / M mm/s^2 as
-// docs/plant-physics.md "External force on the piston"; the PID-FF of eq. 1
-// in double on each axis's own LVDT at the tick, the command held over it)
-// and the specimen on the actuators' own x, v, one state integrated by RK4 at
-// 16 steps per tick (62.5 us at 1 kHz: h/tau = 0.21 for the fastest pole, the
-// actuator's 1/tau, well inside RK4's stability limit 2.78; converged: the
+// The rig, each plant file as a user's rig gets it: the core from
+// rig_params_load and rig_params_to_axes (rigsim's path), the reference from
+// the same parsed parameters. Linear actuators without oil column only. N axes
+// of each axis's VALUES (ref_axis.hpp: the continuous valve eq. 2-4 and
+// actuator eq. 5 with the specimen's reaction F on the piston, v' += 1000 F / M
+// mm/s^2 as docs/plant-physics.md "External force on the piston"; the PID-FF of
+// eq. 1 in double on each axis's own LVDT at the tick, the command held over
+// it) and the specimen on the actuators' own x, v, one state integrated by RK4
+// at 16 steps per tick (62.5 us at 1 kHz: h/tau = 0.21 for the fastest pole,
+// the actuator's 1/tau, well inside RK4's stability limit 2.78; converged: the
 // same run at 32 steps differs by at most 2.2e-5 of a signal's rms). The core
-// instead takes the exact ZOH of each actuator per substep with the force
-// held, and the specimen's leapfrog staggered after it. Sensor noise and
-// quantisation off; drive on axis 1 only: a 10 mm 1.5 Hz sine raised over
-// 1 s (10 s), and the standard road (DIR/road_<rate>.txt, 20 s). Required:
-// every LVDT fit >= 99.99 %, every remote sensor (spindle or beam end
-// acceleration) fit >= 99.9 % (fit = 1 - sum e^2 / sum y^2, y the
-// reference), the non-driven corners' rms >= 1 % of the driven one's (sine;
-// road 0.1 %: measured 0.53 % at the car's other front corner), the maximum
-// errors printed in Q16.16 LSB. Measured at 1 kHz x 2 substeps (linear.ini):
-// four-poster LVDT fits >= 99.9953 %, spindles >= 99.9872 %; two-poster LVDT
-// >= 99.995 %, beam ends >= 99.9993 %. With the platen force's sign flipped in
-// the reference (-DREF_PLATEN_FORCE_SIGN=-1) the checks fail.
+// instead takes the exact ZOH of each actuator per substep with the force held,
+// and the specimen's leapfrog staggered after it. Sensor noise and quantisation
+// off; drive on axis 1 only: a 10 mm 1.5 Hz sine raised over 1 s (10 s), and
+// the standard road (DIR/road_<rate>.txt, 20 s). Required: every LVDT fit >=
+// 99.99 %, every remote sensor (spindle or beam end acceleration) fit >= 99.9 %
+// (fit = 1 - sum e^2 / sum y^2, y the reference), the non-driven corners' rms
+// >= 1 % of the driven one's (sine; road 0.1 %: measured 0.53 % at the car's
+// other front corner), the maximum errors printed in Q16.16 LSB. Measured at 1
+// kHz x 2 substeps (the plants' linear.ini platens): four-poster LVDT fits >=
+// 99.9953 %, spindles >= 99.9872 %; two-poster LVDT >= 99.9950 %, beam ends >=
+// 99.9993 %. With the platen force's sign flipped in the reference
+// (-DREF_PLATEN_FORCE_SIGN=-1) the checks fail. The road on axis 1 alone
+// twists the four-poster's platens by up to 27 mm, beyond its limits.warp_mm
+// (20): the drive path (rigsim's reader, the target) would refuse or limit it,
+// rig_axes_step does not apply the warp, and the model is compared on it as it
+// is.
 // Exit 0 when every check holds; each failure is printed.
 #include "ref_axis.hpp"
 #include "ref_specimen.hpp"
@@ -47,11 +57,7 @@
 
 extern "C" {
 #include "rig_axes.h"
-// C's { 0 } initialiser, which C++ warns about
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#include "specimens.h" // MIDSIZE and the beam, engineering units (tests/c)
-#pragma GCC diagnostic pop
+#include "rig_axes_coeffs.h"
 }
 
 // The sign of the specimen's force on the pistons in the reference (+1: the
@@ -76,40 +82,88 @@ void check(bool ok, const char *what, double got, double want)
     }
 }
 
-// ------------------------------------------------------- the core against it
+// ------------------------------------------------------- the plant files
 
-// The specimen of the C tests (tests/c/specimens.h: the one source of MIDSIZE
-// and the beam in engineering units) as the reference's Body, SI.
-ref::Body to_body(const rig_specimen_phys_t &p)
+// A coupled plant file as a user's rig loads it (rig_params_load), sensor
+// noise and quantisation off (the LVDTs', shared and per axis, and the
+// accelerometers'); the core converts p (rig_params_to_axes), the reference
+// reads its values per axis (rig_params_axis_view: the shared values with
+// that axis's overrides in their place), in engineering units.
+struct Plant {
+    std::string kind; // the file's name without .ini: "four-poster"
+    rig_params_t p;
+    std::vector<rig_params_t> axis; // one view per axis
+};
+
+Plant load_plant(const char *path)
+{
+    Plant pl;
+    char err[RIG_PARAMS_ERR_LEN];
+    if (rig_params_load(&pl.p, path, err, sizeof err) != 0) {
+        std::fprintf(stderr, "%s\n", err);
+        std::exit(2);
+    }
+    pl.kind = path;
+    pl.kind = pl.kind.substr(pl.kind.find_last_of('/') + 1);
+    pl.kind = pl.kind.substr(0, pl.kind.rfind(".ini"));
+    for (rig_param_id_t id :
+         { RIG_P_SENSOR_BITS, RIG_P_SENSOR_NOISE, RIG_P_ACC_RES, RIG_P_ACC_NOISE }) {
+        pl.p.v[id] = 0;
+        for (unsigned a = 0; a < RIG_MAX_AXES; ++a) {
+            pl.p.ax_set[a][id] = 0;
+        }
+    }
+    const unsigned n = static_cast<unsigned>(pl.p.v[RIG_P_AXES]);
+    if (pl.p.v[RIG_P_BODY_KG] <= 0.0 || n < 2) {
+        std::fprintf(stderr, "ref_coupled: %s: not a coupled plant (specimen.body_kg, axes)\n",
+                     path);
+        std::exit(2);
+    }
+    for (unsigned a = 0; a < n; ++a) {
+        rig_params_t v;
+        rig_params_axis_view(&pl.p, a + 1, &v);
+        if (v.v[RIG_P_RATED_FLOW] != 0.0 || v.v[RIG_P_OIL_HZ] > 0.0) {
+            std::fprintf(stderr,
+                         "ref_coupled: %s: axis %u: the coupled reference models the linear "
+                         "actuator without oil column only\n",
+                         path, a + 1);
+            std::exit(2);
+        }
+        pl.axis.push_back(v);
+    }
+    return pl;
+}
+
+// The plant file's coupled specimen as the reference's Body, SI: the body's
+// keys, and each corner's from its axis's view (specimen.*: N/mm and mm/s to
+// N/m and m/s).
+ref::Body body_of(const Plant &pl)
 {
     ref::Body b;
-    b.mass_kg = p.body_kg;
-    b.pitch_kgm2 = p.pitch_kgm2;
-    b.roll_kgm2 = p.roll_kgm2;
-    for (unsigned i = 0; i < p.n; ++i) {
+    b.mass_kg = pl.p.v[RIG_P_BODY_KG];
+    b.pitch_kgm2 = pl.p.v[RIG_P_PITCH_KGM2];
+    b.roll_kgm2 = pl.p.v[RIG_P_ROLL_KGM2];
+    for (const rig_params_t &view : pl.axis) {
+        const double *v = view.v;
         ref::Corner c;
-        c.x_m = p.x_m[i];
-        c.y_m = p.y_m[i];
-        c.unsprung_kg = p.unsprung_kg[i];
-        c.spring_n_m = 1000.0 * p.spring_n_mm[i];
-        c.tyre_n_m = 1000.0 * p.tyre_n_mm[i];
-        c.damper.c_comp = p.compression_n_s_m[i];
-        c.damper.c_reb = p.rebound_n_s_m[i];
-        c.damper.knee_m_s = p.knee_mm_s[i] / 1000.0;
-        c.damper.ratio = p.knee_mm_s[i] > 0 ? p.ratio[i] : 1.0;
+        c.x_m = v[RIG_P_SPEC_X];
+        c.y_m = v[RIG_P_SPEC_Y];
+        c.unsprung_kg = v[RIG_P_UNSPRUNG_KG];
+        c.spring_n_m = 1000.0 * v[RIG_P_SPEC_SPRING];
+        c.tyre_n_m = 1000.0 * v[RIG_P_TYRE_N_MM];
+        c.damper.c_comp = v[RIG_P_SPEC_COMP];
+        c.damper.c_reb = v[RIG_P_SPEC_REB];
+        c.damper.knee_m_s = v[RIG_P_SPEC_KNEE] / 1000.0;
+        c.damper.ratio = v[RIG_P_SPEC_KNEE] > 0 ? v[RIG_P_SPEC_RATIO] : 1.0;
         b.corner.push_back(c);
     }
     return b;
 }
 
-// ilcrig._fourposter.MIDSIZE, from tests/c/specimens.h (its one copy in C)
-ref::Body midsize()
-{
-    return to_body(::car());
-}
-
-// the two-poster of plan18 (hil/plants/two-poster.ini to come): 400 kg,
-// 120 kg m^2, ends at -+1 m, 100 N/mm and 2 N/(mm/s) at each
+// The analytic symmetric beam of the modes: two-poster.ini's 400 kg,
+// 120 kg m^2, ends at -+1 m and 100 N/mm, one damping rate at each end both
+// ways and no knee (the rig's beam, two-poster.ini, has 2 / 3 N/(mm/s) and
+// a knee: its modes have no closed form)
 ref::Body beam(double damping_n_s_m)
 {
     ref::Body b;
@@ -164,9 +218,9 @@ std::vector<std::vector<double>> run(ref::Specimen &s, const ref::Specimen::Plat
     return out;
 }
 
-void statics_and_modes()
+// car: four-poster.ini's body (the host's MIDSIZE)
+void statics_and_modes(const ref::Body &car)
 {
-    const ref::Body car = midsize();
     const std::vector<double> f0 = ref::static_tyre_loads(car);
     // the host's formula: sprung share by axle (b, b, a, a) / (2 (a + b)) plus the wheel
     const double host_front = (1500.0 * 1.45 / (2 * 2.70) + 40) * ref::GRAVITY_M_S2;
@@ -212,7 +266,7 @@ void statics_and_modes()
     }
 }
 
-void dynamics()
+void dynamics(const ref::Body &midsize)
 {
     const double h = 1e-3 / 16; // the reference's step at 1 kHz: 16 per tick
     const double two_pi = 2 * M_PI;
@@ -234,7 +288,7 @@ void dynamics()
         return v;
     };
     const auto pl = one_platen(pos, vel);
-    for (const ref::Body &body : { midsize(), beam(2000) }) {
+    for (const ref::Body &body : { midsize, beam(2000) }) {
         const char *kind = body.car() ? "car" : "beam";
         ref::Specimen fine(body), finer(body);
         const auto a = run(fine, pl, 4.0, h, 16);
@@ -258,7 +312,7 @@ void dynamics()
     }
 
     // without damping, kinetic + spring energy stays (the linear region: 2 mm)
-    ref::Body car = midsize();
+    ref::Body car = midsize;
     for (auto &c : car.corner) {
         c.damper.c_comp = c.damper.c_reb = 0;
     }
@@ -299,7 +353,7 @@ void dynamics()
             return t < dur ? -0.020 * M_PI / dur * std::sin(M_PI * t / dur) : 0.0;
         };
         const auto pd = one_platen(dp, dv);
-        ref::Specimen sd(midsize());
+        ref::Specimen sd(midsize);
         long lifted = 0, other = 0;
         for (long k = 0; k < 16000; ++k) {
             sd.step(static_cast<double>(k) * h, h, pd);
@@ -336,14 +390,16 @@ struct Rig {
     unsigned per_tick;
     Eigen::VectorXd s; // axis states (6 each), then the specimen's
 
-    Rig(const rig_params_t &p, const ref::Body &b, unsigned steps) : spec(b), per_tick(steps)
+    // Axis a from the plant's view of it; its specimen.* keys are the
+    // corner's (the body's), so the actuator has no specimen of its own.
+    Rig(const Plant &pl, const ref::Body &b, unsigned steps) : spec(b), per_tick(steps)
     {
-        const int n = b.n();
-        for (int a = 0; a < n; ++a) {
-            ax.push_back(ref_axis::build(p));
-            pid.emplace_back(p, ax.back().vmax);
+        for (rig_params_t view : pl.axis) {
+            view.v[RIG_P_SPEC_COMP] = view.v[RIG_P_SPEC_REB] = view.v[RIG_P_SPEC_KNEE] = 0.0;
+            ax.push_back(ref_axis::build(view));
+            pid.emplace_back(view, ax.back().vmax);
         }
-        s = Eigen::VectorXd::Zero(ref_axis::N * n + spec.state.size());
+        s = Eigen::VectorXd::Zero(ref_axis::N * b.n() + spec.state.size());
     }
 
     Eigen::VectorXd deriv(const Eigen::VectorXd &x, const std::vector<double> &u,
@@ -412,10 +468,10 @@ struct Series {
 };
 
 // The reference on the drive r (mm, on axis 1; the others 0) at per_tick RK4 steps.
-Series run_reference(const rig_params_t &p, const ref::Body &b, const std::vector<double> &r,
+Series run_reference(const Plant &pl, const ref::Body &b, const std::vector<double> &r,
                      unsigned per_tick)
 {
-    Rig rig(p, b, per_tick);
+    Rig rig(pl, b, per_tick);
     const size_t n = static_cast<size_t>(b.n());
     Series out{ std::vector<std::vector<double>>(n), std::vector<std::vector<double>>(n) };
     std::vector<double> ref(n, 0.0), lvdt;
@@ -431,38 +487,32 @@ Series run_reference(const rig_params_t &p, const ref::Body &b, const std::vecto
     return out;
 }
 
-// The core (rig_axes_step) on the same drive: n linear axes of the plant file
-// and the specimen through its start-up conversion, at the axes' substeps.
-Series run_core(const rig_params_t &p, const rig_specimen_phys_t &phys,
-                const std::vector<int32_t> &rq)
+// The core (rig_axes_step) on the same drive: the plant file's axes and
+// coupled specimen through the start-up conversion of a user's rig
+// (rig_params_to_axes, as rigsim's).
+Series run_core(const Plant &pl, const std::vector<int32_t> &rq)
 {
     static rig_axes_coeffs_t c;
     static rig_axes_t m;
-    char err[256];
-    unsigned substeps = 0;
-    c.n = static_cast<uint8_t>(phys.n);
-    c.coupled = 1;
-    for (unsigned a = 0; a < phys.n; ++a) {
-        if (rig_params_to_coeffs(&p, &c.axis[a], err, sizeof err) != 0) {
-            std::fprintf(stderr, "%s\n", err);
-            std::exit(2);
-        }
+    char err[RIG_PARAMS_ERR_LEN];
+    if (rig_params_to_axes(&pl.p, &c, err, sizeof err) != 0) {
+        std::fprintf(stderr, "%s\n", err);
+        std::exit(2);
     }
-    if (rig_specimen_to_coeffs(&phys, p.v[RIG_P_RATE_HZ], c.axis[0].substeps, &c.spec, &substeps,
-                               err, sizeof err) != 0 ||
-        substeps != c.axis[0].substeps || rig_axes_check(&c) != RIG_OK) {
-        std::fprintf(stderr, "ref_coupled: specimen conversion: %s (substeps %u)\n", err, substeps);
+    if (c.coupled == 0 || c.n != pl.axis.size()) {
+        std::fprintf(stderr, "ref_coupled: %s: %u axes, coupled %u after the conversion\n",
+                     pl.kind.c_str(), c.n, c.coupled);
         std::exit(2);
     }
     rig_axes_init(&m, &c);
-    Series out{ std::vector<std::vector<double>>(phys.n),
-                std::vector<std::vector<double>>(phys.n) };
+    const size_t n = c.n;
+    Series out{ std::vector<std::vector<double>>(n), std::vector<std::vector<double>>(n) };
     int32_t ref[RIG_MAX_AXES] = { 0 };
     for (size_t k = 0; k < rq.size(); ++k) {
         rig_axes_out_t o;
         ref[0] = rq[k];
         rig_axes_step(&m, static_cast<uint32_t>(k), ref, &o);
-        for (unsigned a = 0; a < phys.n; ++a) {
+        for (size_t a = 0; a < n; ++a) {
             out.lvdt[a].push_back(o.axis[a].pos_mm_q16 / 65536.0);
             out.acc[a].push_back(o.accel_q16[a] / 65536.0);
         }
@@ -483,21 +533,21 @@ std::pair<double, double> fit(const std::vector<double> &core, const std::vector
     return { 100.0 * (1.0 - se / sr), maxe };
 }
 
-void core_vs_reference(const char *kind, const rig_params_t &p, const rig_specimen_phys_t &phys,
-                       const char *drive, const std::vector<double> &r)
+void core_vs_reference(const Plant &pl, const char *drive, const std::vector<double> &r)
 {
+    const char *kind = pl.kind.c_str();
     std::vector<int32_t> rq(r.size());
     std::vector<double> rr(r.size());
     for (size_t i = 0; i < r.size(); ++i) { // both see the same quantised reference
         rq[i] = static_cast<int32_t>(std::lrint(r[i] * 65536.0));
         rr[i] = rq[i] / 65536.0;
     }
-    const ref::Body body = to_body(phys);
-    const Series ref = run_reference(p, body, rr, REF_STEPS_PER_TICK);
-    const Series core = run_core(p, phys, rq);
+    const ref::Body body = body_of(pl);
+    const Series ref = run_reference(pl, body, rr, REF_STEPS_PER_TICK);
+    const Series core = run_core(pl, rq);
     char what[120];
     // RK4 converged: the same run at twice the steps
-    const Series fine = run_reference(p, body, rr, 2 * REF_STEPS_PER_TICK);
+    const Series fine = run_reference(pl, body, rr, 2 * REF_STEPS_PER_TICK);
     double conv = 0;
     for (size_t a = 0; a < ref.acc.size(); ++a) {
         const auto f = fit(ref.acc[a], fine.acc[a]);
@@ -547,44 +597,33 @@ std::vector<double> raised_sine(double rate)
     return r;
 }
 
-void against_the_core(const char *plant, const std::string &signals)
+void against_the_core(const Plant &pl, const std::string &signals)
 {
-    rig_params_t p;
-    char err[RIG_PARAMS_ERR_LEN];
-    if (rig_params_load(&p, plant, err, sizeof err) != 0) {
-        std::fprintf(stderr, "%s\n", err);
-        std::exit(2);
-    }
-    p.v[RIG_P_SENSOR_BITS] = 0; // noise and quantisation off
-    p.v[RIG_P_SENSOR_NOISE] = 0;
-    if (p.v[RIG_P_RATED_FLOW] != 0.0 || p.v[RIG_P_OIL_HZ] > 0.0 || p.v[RIG_P_SPEC_COMP] > 0.0 ||
-        p.v[RIG_P_SPEC_REB] > 0.0) {
-        std::fprintf(stderr,
-                     "ref_coupled: %s: the coupled reference models the linear actuator "
-                     "without oil column or own specimen only\n",
-                     plant);
-        std::exit(2);
-    }
-    const double rate = p.v[RIG_P_RATE_HZ];
+    const double rate = pl.p.v[RIG_P_RATE_HZ];
     const std::string road = signals + "/road_" + std::to_string(std::lrint(rate)) + ".txt";
-    for (const rig_specimen_phys_t &phys : { ::car(), ::beam() }) {
-        const char *kind = phys.n == 4 ? "four-poster" : "two-poster";
-        core_vs_reference(kind, p, phys, "sine", raised_sine(rate));
-        core_vs_reference(kind, p, phys, "road", ref_axis::read_signal(road));
-    }
+    core_vs_reference(pl, "sine", raised_sine(rate));
+    core_vs_reference(pl, "road", ref_axis::read_signal(road));
 }
 
 } // namespace
 
 int main(int argc, char **argv)
 {
-    if (argc != 4 || std::string(argv[1]) != "--signals") {
-        std::fprintf(stderr, "usage: ref_coupled --signals DIR PLANT.ini\n");
+    if (argc != 5 || std::string(argv[1]) != "--signals") {
+        std::fprintf(stderr, "usage: ref_coupled --signals DIR FOUR-POSTER.ini TWO-POSTER.ini\n");
         return 2;
     }
-    statics_and_modes();
-    dynamics();
-    against_the_core(argv[3], argv[2]);
+    const Plant four = load_plant(argv[3]), two = load_plant(argv[4]);
+    const ref::Body car = body_of(four);
+    if (!(car.n() == 4 && car.car()) || body_of(two).n() != 2) {
+        std::fprintf(stderr, "ref_coupled: %s: a car on 4 axes, %s: a specimen on 2 axes\n",
+                     argv[3], argv[4]);
+        return 2;
+    }
+    statics_and_modes(car);
+    dynamics(car);
+    against_the_core(four, argv[2]);
+    against_the_core(two, argv[2]);
     std::printf("%s\n", failures == 0 ? "ref_coupled: every check holds" : "ref_coupled: FAILED");
     return failures == 0 ? 0 : 1;
 }
