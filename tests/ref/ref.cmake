@@ -33,7 +33,8 @@ set_tests_properties(core.ref_vs_core PROPERTIES TIMEOUT 900)
 # four linear.ini platens) and two-poster.ini (the beam on two), each through
 # rig_params_load and rig_params_to_axes into the core's rig_axes, against the
 # reference's N axes + specimen built from the same parsed values and
-# integrated together (a raised sine and the standard road on axis 1). Its signals go to their own folder: ctest -j may run
+# integrated together (a raised sine and the standard road on axis 1; a
+# reference with the platen force's sign flipped must fail). Its signals go to their own folder: ctest -j may run
 # core.ref_vs_core's writer at the same time.
 add_executable(ref_coupled ${CMAKE_CURRENT_LIST_DIR}/ref_coupled.cpp)
 set_target_properties(ref_coupled PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)

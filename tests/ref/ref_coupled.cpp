@@ -41,8 +41,9 @@
 // other front corner), the maximum errors printed in Q16.16 LSB. Measured at 1
 // kHz x 2 substeps (the plants' linear.ini platens): four-poster LVDT fits >=
 // 99.9953 %, spindles >= 99.9872 %; two-poster LVDT >= 99.9950 %, beam ends >=
-// 99.9993 %. With the platen force's sign flipped in the reference
-// (-DREF_PLATEN_FORCE_SIGN=-1) the checks fail. The road on axis 1 alone
+// 99.9993 %. The negative control, on the sine: the reference with the platen
+// force's sign flipped must fail both fits (measured worst LVDT -295 / -306 %,
+// worst sensor 87.9 / 98.9 %, four- / two-poster). The road on axis 1 alone
 // twists the four-poster's platens by up to 27 mm, beyond its limits.warp_mm
 // (20): the drive path (rigsim's reader, the target) would refuse or limit it,
 // rig_axes_step does not apply the warp, and the model is compared on it as it
@@ -60,12 +61,6 @@ extern "C" {
 #include "rig_axes_coeffs.h"
 }
 
-// The sign of the specimen's force on the pistons in the reference (+1: the
-// body's reaction as it is); -DREF_PLATEN_FORCE_SIGN=-1 is the deliberate
-// error the comparison with the core must catch.
-#ifndef REF_PLATEN_FORCE_SIGN
-#define REF_PLATEN_FORCE_SIGN 1.0
-#endif
 // RK4 steps of the coupled reference per tick (checked against twice as many).
 #define REF_STEPS_PER_TICK 16u
 
@@ -388,11 +383,13 @@ struct Rig {
     std::vector<ref_axis::Pid> pid;
     ref::Specimen spec;
     unsigned per_tick;
+    double force_sign; // +1; -1 the deliberately wrong reference
     Eigen::VectorXd s; // axis states (6 each), then the specimen's
 
     // Axis a from the plant's view of it; its specimen.* keys are the
     // corner's (the body's), so the actuator has no specimen of its own.
-    Rig(const Plant &pl, const ref::Body &b, unsigned steps) : spec(b), per_tick(steps)
+    Rig(const Plant &pl, const ref::Body &b, unsigned steps, double sign)
+        : spec(b), per_tick(steps), force_sign(sign)
     {
         for (rig_params_t view : pl.axis) {
             view.v[RIG_P_SPEC_COMP] = view.v[RIG_P_SPEC_REB] = view.v[RIG_P_SPEC_KNEE] = 0.0;
@@ -414,9 +411,8 @@ struct Rig {
         d.tail(x.size() - na) = spec.deriv(x.tail(x.size() - na), p, dp, &fp);
         for (int a = 0; a < n; ++a) {
             const ref_axis::Vec z = x.segment<ref_axis::N>(ref_axis::N * a);
-            d.segment<ref_axis::N>(ref_axis::N * a) =
-                ref_axis::deriv_ext(ax[static_cast<size_t>(a)], z, u[static_cast<size_t>(a)],
-                                    REF_PLATEN_FORCE_SIGN * fp(a));
+            d.segment<ref_axis::N>(ref_axis::N * a) = ref_axis::deriv_ext(
+                ax[static_cast<size_t>(a)], z, u[static_cast<size_t>(a)], force_sign * fp(a));
         }
         if (sensors != nullptr) {
             *sensors = spec.sensors_of(d.tail(x.size() - na));
@@ -467,11 +463,12 @@ struct Series {
     std::vector<std::vector<double>> lvdt, acc; // [axis][tick]
 };
 
-// The reference on the drive r (mm, on axis 1; the others 0) at per_tick RK4 steps.
+// The reference on the drive r (mm, on axis 1; the others 0) at per_tick RK4
+// steps, the platen force times force_sign.
 Series run_reference(const Plant &pl, const ref::Body &b, const std::vector<double> &r,
-                     unsigned per_tick)
+                     unsigned per_tick, double force_sign = 1.0)
 {
-    Rig rig(pl, b, per_tick);
+    Rig rig(pl, b, per_tick, force_sign);
     const size_t n = static_cast<size_t>(b.n());
     Series out{ std::vector<std::vector<double>>(n), std::vector<std::vector<double>>(n) };
     std::vector<double> ref(n, 0.0), lvdt;
@@ -533,7 +530,25 @@ std::pair<double, double> fit(const std::vector<double> &core, const std::vector
     return { 100.0 * (1.0 - se / sr), maxe };
 }
 
-void core_vs_reference(const Plant &pl, const char *drive, const std::vector<double> &r)
+// The fits required of the core against the reference.
+constexpr double LVDT_FIT_MIN = 99.99, SENSOR_FIT_MIN = 99.9;
+
+// The worst LVDT and remote-sensor fits (%) of core against ref.
+std::pair<double, double> worst_fits(const Series &core, const Series &ref)
+{
+    double lvdt = 100, acc = 100;
+    for (size_t a = 0; a < ref.lvdt.size(); ++a) {
+        lvdt = std::min(lvdt, fit(core.lvdt[a], ref.lvdt[a]).first);
+        acc = std::min(acc, fit(core.acc[a], ref.acc[a]).first);
+    }
+    return { lvdt, acc };
+}
+
+// The core against the reference on the drive r (mm) on axis 1; with
+// `control`, also against the deliberately wrong reference (the platen force's
+// sign flipped), which must fail the fits.
+void core_vs_reference(const Plant &pl, const char *drive, const std::vector<double> &r,
+                       bool control)
 {
     const char *kind = pl.kind.c_str();
     std::vector<int32_t> rq(r.size());
@@ -564,13 +579,13 @@ void core_vs_reference(const Plant &pl, const char *drive, const std::vector<dou
         const auto f = fit(core.lvdt[a], ref.lvdt[a]);
         std::snprintf(what, sizeof what, "%s %s: axis %zu LVDT fit %%, max err %.0f LSB", kind,
                       drive, a + 1, f.second * 65536.0);
-        check(f.first >= 99.99, what, f.first, 99.99);
+        check(f.first >= LVDT_FIT_MIN, what, f.first, LVDT_FIT_MIN);
     }
     for (size_t a = 0; a < ref.acc.size(); ++a) {
         const auto f = fit(core.acc[a], ref.acc[a]);
         std::snprintf(what, sizeof what, "%s %s: corner %zu sensor fit %%, max err %.0f LSB", kind,
                       drive, a + 1, f.second * 65536.0);
-        check(f.first >= 99.9, what, f.first, 99.9);
+        check(f.first >= SENSOR_FIT_MIN, what, f.first, SENSOR_FIT_MIN);
     }
     // coupled through the body: 1 % of the driven corner's rms on the sine;
     // the road's 0.5-100 Hz content shakes the driven wheel at its hop (12
@@ -582,6 +597,15 @@ void core_vs_reference(const Plant &pl, const char *drive, const std::vector<dou
                       drive, a + 1);
         const double q = rms(core.acc[a]) / rms(core.acc[0]);
         check(q >= least, what, q, least);
+    }
+    if (control) {
+        const auto w = worst_fits(core, run_reference(pl, body, rr, REF_STEPS_PER_TICK, -1.0));
+        std::snprintf(what, sizeof what, "%s %s: wrong ref (sign -1): worst LVDT fit %% below",
+                      kind, drive);
+        check(w.first < LVDT_FIT_MIN, what, w.first, LVDT_FIT_MIN);
+        std::snprintf(what, sizeof what, "%s %s: wrong ref (sign -1): worst sensor fit %% below",
+                      kind, drive);
+        check(w.second < SENSOR_FIT_MIN, what, w.second, SENSOR_FIT_MIN);
     }
 }
 
@@ -601,8 +625,8 @@ void against_the_core(const Plant &pl, const std::string &signals)
 {
     const double rate = pl.p.v[RIG_P_RATE_HZ];
     const std::string road = signals + "/road_" + std::to_string(std::lrint(rate)) + ".txt";
-    core_vs_reference(pl, "sine", raised_sine(rate));
-    core_vs_reference(pl, "road", ref_axis::read_signal(road));
+    core_vs_reference(pl, "sine", raised_sine(rate), true);
+    core_vs_reference(pl, "road", ref_axis::read_signal(road), false);
 }
 
 } // namespace
