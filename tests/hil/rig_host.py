@@ -20,9 +20,12 @@ REPO = Path(__file__).resolve().parents[2]
 DBC_PATH = REPO / "can_dbc" / "rig.dbc"
 RIGTARGET = REPO / "build" / "rigtarget"
 DB = cantools.database.load_file(str(DBC_PATH))
-#: RIG_COUNTERS' pages: the values of its multiplexer in the DBC.
-COUNTER_PAGES = {p for s in DB.get_message_by_name("RIG_COUNTERS").signals
-                 for p in (s.multiplexer_ids or ())}
+#: RIG_COUNTERS' pages: the values of its multiplexer in the DBC; the page of
+#: FAULTS_EXT comes from a target of 2 axes or more only (PROTOCOL.md).
+COUNTER_PAGES_AXES = {p for s in DB.get_message_by_name("RIG_COUNTERS").signals
+                      for p in (s.multiplexer_ids or ())}
+COUNTER_PAGES = COUNTER_PAGES_AXES - set(
+    DB.get_message_by_name("RIG_COUNTERS").get_signal_by_name("FAULTS_EXT").multiplexer_ids)
 HOST_MSGS = ("RIG_COMMAND", "RIG_HEARTBEAT", "RIG_PARAM_REQUEST", "RIG_DRIVE")
 STATES = {0: "IDLE", 1: "ARMED", 2: "RUNNING", 3: "DONE", 4: "FAULT"}
 
@@ -116,8 +119,9 @@ class Target:
 class Host:
     """One host session for one node: counters, heartbeat, a receive thread."""
 
-    def __init__(self, channel: str, node: int = 1):
+    def __init__(self, channel: str, node: int = 1, axes: int = 1):
         self.node = node
+        self.axes = axes  # the target's axes: which RIG_COUNTERS pages it sends
         # Only this node's slot (low 5 bits of the id), as the target filters: a host
         # that decodes every node's frames falls behind on a shared bus in the VM.
         self.bus = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False,
@@ -249,7 +253,7 @@ class Host:
 
     def fresh_counts(self, timeout: float = 20.0) -> dict:
         """Counters from a complete set of pages (every page of the DBC's
-        multiplexer) sent after this call."""
+        multiplexer a target of ``self.axes`` axes sends) sent after this call."""
         self.bus.set_filters(self._filters(self.node, counters=True))
         try:
             return self._fresh_counts(timeout)
@@ -268,7 +272,7 @@ class Host:
             for m in raw:
                 d = counters.decode(bytes(m.data), decode_choices=False)
                 pages[d["PAGE"]] = d
-            if len(pages) == len(COUNTER_PAGES):
+            if set(pages) == (COUNTER_PAGES if self.axes == 1 else COUNTER_PAGES_AXES):
                 out = {}
                 for d in pages.values():
                     out.update({k: v for k, v in d.items() if k not in ("CRC", "COUNTER", "PAGE")})
