@@ -1,16 +1,33 @@
 /* rig_axes.c - N axes coupled through a specimen at one tick (rig_axes.h). */
 #include "rig_axes.h"
 
+#include <stddef.h>
+
 #include "rig_actuator.h"
 
 /* rig_axes_step indexes the specimen's corners by axis */
 typedef char rig_axes_fit_the_corners[(RIG_MAX_AXES <= RIG_SPECIMEN_CORNERS) ? 1 : -1];
+
+void rig_axes_coeffs_single(rig_axes_coeffs_t *ac, const rig_coeffs_t *c)
+{
+    unsigned char *b = (unsigned char *)ac;
+    size_t k;
+    RIG_ASSERT(ac != 0 && c != 0);
+    for (k = 0u; k < sizeof *ac; ++k) { /* every other field 0: no specimen, no warp */
+        b[k] = 0u;
+    }
+    ac->n = 1u;
+    ac->axis[0] = *c;
+}
 
 rig_result_t rig_axes_check(const rig_axes_coeffs_t *c)
 {
     unsigned a;
     if (c == 0 || c->n < 1u || c->n > (unsigned)RIG_MAX_AXES) {
         return RIG_ERR_ARG;
+    }
+    if (c->coupled && (RIG_MAX_AXES == 1)) {
+        return RIG_ERR_ARG; /* a coupled specimen needs two axes or more */
     }
     if (c->coupled) {
         /* one corner per axis, and the specimen steps with the axes' h */
@@ -37,16 +54,18 @@ void rig_axes_init(rig_axes_t *m, const rig_axes_coeffs_t *c)
         }
         m->f_platen_q8[a] = 0;
     }
+#if RIG_MAX_AXES > 1
     if (c->coupled) {
         rig_specimen_init(&m->spec, &c->spec);
     }
+#endif
 }
 
 void rig_axes_step(rig_axes_t *m, uint32_t tick, const int32_t ref_mm_q16[], rig_axes_out_t *out)
 {
     const rig_axes_coeffs_t *c = m->c;
-    const unsigned n = c->n;
-    unsigned a, k;
+    const unsigned n = (RIG_MAX_AXES == 1) ? 1u : (unsigned)c->n; /* the board folds the loops */
+    unsigned a;
     if (!c->coupled) {
         for (a = 0u; a < n; ++a) {
             rig_loop_step(&m->loop[a], tick, ref_mm_q16[a], &out->axis[a]);
@@ -55,6 +74,8 @@ void rig_axes_step(rig_axes_t *m, uint32_t tick, const int32_t ref_mm_q16[], rig
         }
         return;
     }
+#if RIG_MAX_AXES > 1 /* a coupled specimen needs two axes (rig_axes_check) */
+    unsigned k;
     rig_loop_tick_t st[RIG_MAX_AXES];
     int32_t p[RIG_SPECIMEN_CORNERS], pdot[RIG_SPECIMEN_CORNERS];
     const uint32_t substeps = rig_loop_substeps(&m->loop[0]);
@@ -75,4 +96,5 @@ void rig_axes_step(rig_axes_t *m, uint32_t tick, const int32_t ref_mm_q16[], rig
             rig_sensor_read(&c->accel[a], tick, rig_specimen_accel_q16(&m->spec, a));
         out->f_platen_q8[a] = m->f_platen_q8[a];
     }
+#endif
 }

@@ -57,8 +57,13 @@ typedef struct rig_axes_out {
     int32_t f_platen_q8[RIG_MAX_AXES]; /* the specimen's force on each platen, N Q24.8 */
 } rig_axes_out_t;
 
+/* One uncoupled axis of coefficients c, the rest zero (a single-axis program
+ * and the board, RIG_MAX_AXES 1). */
+void rig_axes_coeffs_single(rig_axes_coeffs_t *ac, const rig_coeffs_t *c);
+
 /* Checks the coefficients (n in range; coupled: spec.n == n and every axis
- * with the same substeps): RIG_OK or RIG_ERR_ARG. */
+ * with the same substeps, and RIG_MAX_AXES > 1: a build of one axis has no
+ * coupled specimen): RIG_OK or RIG_ERR_ARG. */
 rig_result_t rig_axes_check(const rig_axes_coeffs_t *c);
 
 /* Every axis and the specimen at rest (coefficients kept by pointer; they

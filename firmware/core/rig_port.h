@@ -9,7 +9,7 @@
 
 #include <stdint.h>
 
-#include "rig_plant.h" /* rig_coeffs_t */
+#include "rig_axes.h" /* rig_axes_coeffs_t */
 
 typedef struct rig_port_vtable {
     /* Queue one classic CAN frame (11-bit id, len <= 8). Returns 0 when queued,
@@ -17,11 +17,12 @@ typedef struct rig_port_vtable {
      * knows its own bus errors). Required. */
     int (*tx)(void *ctx, uint32_t id, const uint8_t *data, uint8_t len);
 
-    /* Rebuild the plant coefficients for a new tick rate (a RATE_HZ parameter
-     * write). The port owns the start-up conversion (floats allowed there) and
-     * writes *coeffs; returns 0 on success, negative to refuse. Optional: when
-     * NULL, RATE_HZ is read-only (UNSUPPORTED). */
-    int (*set_rate)(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs);
+    /* Rebuild the plant coefficients of every axis for a new tick rate (a
+     * RATE_HZ parameter write). The port owns the start-up conversion (floats
+     * allowed there) and writes *ac (the same axes); returns 0 on success,
+     * negative to refuse. Optional: when NULL, RATE_HZ is read-only
+     * (UNSUPPORTED). */
+    int (*set_rate)(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *ac);
 
     /* A state change happened (for logs). Optional. */
     void (*on_state)(void *ctx, unsigned state, unsigned faults);

@@ -102,40 +102,55 @@ bool rig_ramps_tick(rig_ramps_t *r, const int64_t half_q32[])
     return still;
 }
 
-/* velocity (mm/s Q16) / rate -> mm per tick Q32, rounded down, >= 1 LSB */
-static int64_t rig_ramp_vmax_step_q32(const rig_target_t *t)
+/* axis a's velocity limit (mm/s Q16) / rate -> mm per tick Q32, rounded down, >= 1 LSB */
+static int64_t rig_ramp_vmax_step_q32(const rig_coeffs_t *c)
 {
-    int64_t v = ((int64_t)t->coeffs.limits.velocity_mm_s_q16 * 65536) / (int64_t)t->coeffs.rate_hz;
+    int64_t v = ((int64_t)c->limits.velocity_mm_s_q16 * 65536) / (int64_t)c->rate_hz;
     return (v < 1) ? 1 : v;
 }
 
-/* accel (mm/s^2) / rate^2 -> mm per tick^2 Q32, rounded down, >= 1 LSB */
-static int64_t rig_ramp_amax_dstep_q32(const rig_target_t *t)
+/* axis a's acceleration limit (mm/s^2) / rate^2 -> mm per tick^2 Q32, rounded down, >= 1 LSB */
+static int64_t rig_ramp_amax_dstep_q32(const rig_coeffs_t *c)
 {
-    int64_t r = (int64_t)t->coeffs.rate_hz;
-    int64_t a = ((int64_t)t->coeffs.limits.accel_mm_s2 * ((int64_t)1 << 32)) / (r * r);
+    int64_t r = (int64_t)c->rate_hz;
+    int64_t a = ((int64_t)c->limits.accel_mm_s2 * ((int64_t)1 << 32)) / (r * r);
     return (a < 1) ? 1 : a;
 }
 
 void rig_ramp_start(rig_target_t *t)
 {
-    const int64_t vmax = rig_ramp_vmax_step_q32(t);
-    const int64_t pos = (int64_t)t->ref_q16 * 65536;
-    const int64_t s0 = rig_clamp_s64(((int64_t)t->ref_q16 - t->prev_ref_q16) * 65536, -vmax, vmax);
-    const int64_t amax = rig_ramp_amax_dstep_q32(t);
+    int64_t pos[RIG_MAX_AXES], s0[RIG_MAX_AXES], amax[RIG_MAX_AXES];
+    unsigned a;
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        const rig_coeffs_t *c = &t->ac.axis[a];
+        const rig_target_axis_t *x = &t->ax[a];
+        const int64_t vmax = rig_ramp_vmax_step_q32(c);
+        pos[a] = (int64_t)x->ref_q16 * 65536;
+        s0[a] = rig_clamp_s64(((int64_t)x->ref_q16 - x->prev_ref_q16) * 65536, -vmax, vmax);
+        amax[a] = rig_ramp_amax_dstep_q32(c);
+    }
     t->ramping = true;
     t->settle_ticks = 0u;
     /* LIMIT_ACCELERATION cannot change while ramping (parameter writes are
-     * BUSY then), so the deceleration taken here holds for the whole ramp */
-    rig_ramps_start(&t->ramp, 1u, &pos, &s0, &amax);
+     * BUSY then), so the decelerations taken here hold for the whole ramp */
+    rig_ramps_start(&t->ramp, RIG_TARGET_N(t), pos, s0, amax);
 }
 
 void rig_ramp_tick(rig_target_t *t)
 {
-    const int64_t half = (int64_t)t->coeffs.limits.half_stroke_mm_q16 * 65536;
-    const uint32_t settle = (t->coeffs.rate_hz * RIG_TARGET_SETTLE_MS) / 1000u;
-    const bool still = rig_ramps_tick(&t->ramp, &half);
-    rig_target_step_loop(t, rig_sat_s32(rig_rshift_round(t->ramp.ax[0].pos_q32, 16u)));
+    int64_t half[RIG_MAX_AXES];
+    int32_t ref[RIG_MAX_AXES];
+    const uint32_t settle = (rig_target_rate_hz(t) * RIG_TARGET_SETTLE_MS) / 1000u;
+    unsigned a;
+    bool still;
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        half[a] = (int64_t)t->ac.axis[a].limits.half_stroke_mm_q16 * 65536;
+    }
+    still = rig_ramps_tick(&t->ramp, half);
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        ref[a] = rig_sat_s32(rig_rshift_round(t->ramp.ax[a].pos_q32, 16u));
+    }
+    rig_target_step_loop(t, ref);
     if (still) {
         ++t->settle_ticks;
         if (t->settle_ticks >= settle) {

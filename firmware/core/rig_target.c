@@ -7,6 +7,7 @@
 #include "rig_busload.h"
 #include "rig_fixed.h"
 #include "rig_target_internal.h"
+#include "rig_warp.h"
 
 #define RIG_TARGET_CAP_MASK (RIG_TARGET_BUFFER_SAMPLES - 1u)
 #define RIG_SEQ_MASK        0xFFFFFu
@@ -19,16 +20,26 @@
 /* ---------------------------------------------------------------- tx side */
 uint8_t rig_target_next_counter(rig_target_t *t, rig_msg_t msg)
 {
-    uint8_t c = t->tx_counter[msg];
-    t->tx_counter[msg] = (uint8_t)((c + 1u) & 0x0Fu);
+    return rig_target_next_counter_axis(t, msg, 0u);
+}
+
+uint8_t rig_target_next_counter_axis(rig_target_t *t, rig_msg_t msg, unsigned axis)
+{
+    uint8_t c = t->tx_counter[axis][msg];
+    t->tx_counter[axis][msg] = (uint8_t)((c + 1u) & 0x0Fu);
     return c;
+}
+
+static void rig_target_tx_id(rig_target_t *t, uint32_t id, const uint8_t *buf, int len)
+{
+    if (len > 0) {
+        (void)t->port.vt->tx(t->port.ctx, id, buf, (uint8_t)len);
+    }
 }
 
 void rig_target_tx(rig_target_t *t, rig_msg_t msg, const uint8_t *buf, int len)
 {
-    if (len > 0) {
-        (void)t->port.vt->tx(t->port.ctx, rig_proto_id(msg, t->cfg.node), buf, (uint8_t)len);
-    }
+    rig_target_tx_id(t, rig_proto_id(msg, t->cfg.node), buf, len);
 }
 
 static void rig_target_set_state(rig_target_t *t, rig_state_t s)
@@ -47,24 +58,28 @@ static void rig_target_send_status(rig_target_t *t)
     rig_proto_status_t st;
     rig_proto_counters_t c;
     const rig_target_counters_t *n = &t->cnt;
-    const uint32_t pages[RIG_PROTO_COUNTER_PAGES][3] = {
+    const uint32_t pages[RIG_PROTO_COUNTER_PAGES_AXES][3] = {
         { n->crc_errors, n->counter_errors, n->lost_frames },
         { n->seq_errors, n->dlc_errors, n->unknown_ids },
         { n->underruns, n->buffer_overflows, n->late_ticks },
         { n->clamps, n->ignored_frames, n->param_rejects },
         { n->worst_lateness_us, 0u, 0u },
+        { t->faults_ext, 0u, 0u },
     };
+    /* page 5 (FAULTS_EXT) on a target of 2 axes or more */
+    const uint8_t n_pages =
+        (RIG_TARGET_N(t) > 1u) ? RIG_PROTO_COUNTER_PAGES_AXES : RIG_PROTO_COUNTER_PAGES;
     uint8_t p;
     st.counter = rig_target_next_counter(t, RIG_MSG_STATUS);
     st.state = (uint8_t)t->state;
     st.faults = t->faults;
     st.free_samples = (uint16_t)rig_target_free(t);
     st.ramping = (uint8_t)(t->ramping ? 1u : 0u);
-    st.fault_axis = 0u; /* one axis: no fault is told apart by its axis */
+    st.fault_axis = t->fault_axis;
     st.tick = t->tick;
     rig_target_tx(t, RIG_MSG_STATUS, buf,
                   rig_proto_encode_status(rig_proto_id(RIG_MSG_STATUS, t->cfg.node), &st, buf));
-    for (p = 0u; p < RIG_PROTO_COUNTER_PAGES; ++p) {
+    for (p = 0u; p < n_pages; ++p) {
         c.counter = rig_target_next_counter(t, RIG_MSG_COUNTERS);
         c.page = p;
         c.value[0] = pages[p][0];
@@ -78,31 +93,43 @@ static void rig_target_send_status(rig_target_t *t)
 
 typedef int (*rig_stream_encoder_t)(uint32_t id, const rig_proto_stream_t *in, uint8_t *buf);
 
-/* One stream frame of kind `msg` with SEQ s->seq and samples v0, v1. */
-static void rig_target_send_stream(rig_target_t *t, rig_msg_t msg, rig_stream_encoder_t encode,
-                                   rig_proto_stream_t *s, int32_t v0, int32_t v1)
+/* One stream frame of kind `msg` of axis `axis` with SEQ s->seq and samples v0, v1. */
+static void rig_target_send_stream(rig_target_t *t, rig_msg_t msg, unsigned axis,
+                                   rig_stream_encoder_t encode, rig_proto_stream_t *s, int32_t v0,
+                                   int32_t v1)
 {
     uint8_t buf[8];
-    s->counter = rig_target_next_counter(t, msg);
+    const uint32_t id = rig_proto_id_axis(msg, (uint8_t)axis, t->cfg.node);
+    s->counter = rig_target_next_counter_axis(t, msg, axis);
     s->sample[0] = v0;
     s->sample[1] = v1;
-    rig_target_tx(t, msg, buf, encode(rig_proto_id(msg, t->cfg.node), s, buf));
+    rig_target_tx_id(t, id, buf, encode(id, s, buf));
 }
 
-/* One response frame (and the optional valve and force frames) of ticks a, b. */
-static void rig_target_send_pair(rig_target_t *t, const rig_loop_out_t *a, const rig_loop_out_t *b)
+/* Every axis's response frame (each followed by its optional valve, force and
+ * remote-sensor frames) of ticks a, b. */
+static void rig_target_send_pair(rig_target_t *t, const rig_axes_out_t *a, const rig_axes_out_t *b)
 {
     rig_proto_stream_t s;
+    unsigned x;
     s.seq = t->resp_seq;
-    rig_target_send_stream(t, RIG_MSG_RESPONSE, rig_proto_encode_response, &s, a->pos_mm_q16,
-                           b->pos_mm_q16);
-    if (t->stream_valve) {
-        rig_target_send_stream(t, RIG_MSG_VALVE, rig_proto_encode_valve, &s, a->valve_cmd_q30,
-                               b->valve_cmd_q30);
-    }
-    if (t->stream_force) {
-        rig_target_send_stream(t, RIG_MSG_FORCE, rig_proto_encode_force, &s, a->force_n_q8,
-                               b->force_n_q8);
+    for (x = 0u; x < RIG_TARGET_N(t); ++x) {
+        rig_target_send_stream(t, RIG_MSG_RESPONSE, x, rig_proto_encode_response, &s,
+                               a->axis[x].pos_mm_q16, b->axis[x].pos_mm_q16);
+        if (t->ax[x].stream_valve) {
+            rig_target_send_stream(t, RIG_MSG_VALVE, x, rig_proto_encode_valve, &s,
+                                   a->axis[x].valve_cmd_q30, b->axis[x].valve_cmd_q30);
+        }
+        if (t->stream_force && (x == 0u)) {
+            rig_target_send_stream(t, RIG_MSG_FORCE, x, rig_proto_encode_force, &s,
+                                   a->axis[x].force_n_q8, b->axis[x].force_n_q8);
+        }
+#if RIG_MAX_AXES > 1 /* remote sensors come with a coupled specimen: 2 axes or more */
+        if (t->stream_accel) {
+            rig_target_send_stream(t, RIG_MSG_ACCEL, x, rig_proto_encode_accel, &s, a->accel_q16[x],
+                                   b->accel_q16[x]);
+        }
+#endif
     }
     t->resp_seq = (t->resp_seq + 1u) & RIG_SEQ_MASK;
 }
@@ -127,26 +154,41 @@ void rig_target_flush(rig_target_t *t)
     }
 }
 
-/* Every stop path: latch the cause, start the ramp if the rig is moving. */
-static void rig_target_safe_stop(rig_target_t *t, uint8_t fault_bits, bool to_done)
+/* Every stop path: latch the causes (and the axis of the first one that is
+ * an axis's, 1..n; 0 for none), start the ramp of every axis if the rig is
+ * moving. */
+static void rig_target_safe_stop_axis(rig_target_t *t, uint8_t fault_bits, uint16_t ext_bits,
+                                      uint8_t axis, bool to_done)
 {
     bool moving = (t->state == RIG_STATE_RUNNING) || t->ramping;
+    if ((t->faults == 0u) && (t->faults_ext == 0u) && ((fault_bits | ext_bits) != 0u)) {
+        t->fault_axis = (RIG_TARGET_N(t) > 1u) ? axis : 0u; /* always 0 on one axis */
+    }
     t->faults = (uint8_t)(t->faults | fault_bits);
+    t->faults_ext = (uint16_t)(t->faults_ext | ext_bits);
     if (moving && !t->ramping) {
         rig_ramp_start(t);
     }
-    if (fault_bits != 0u) {
+    if ((fault_bits | ext_bits) != 0u) {
         rig_target_set_state(t, RIG_STATE_FAULT);
     } else if (to_done && moving) {
         rig_target_set_state(t, RIG_STATE_DONE);
     }
 }
 
-void rig_target_step_loop(rig_target_t *t, int32_t ref_q16)
+static void rig_target_safe_stop(rig_target_t *t, uint8_t fault_bits, bool to_done)
 {
-    t->prev_ref_q16 = t->ref_q16;
-    t->ref_q16 = ref_q16;
-    rig_loop_step(&t->loop, t->tick, ref_q16, &t->out);
+    rig_target_safe_stop_axis(t, fault_bits, 0u, 0u, to_done);
+}
+
+void rig_target_step_loop(rig_target_t *t, const int32_t ref_q16[])
+{
+    unsigned a;
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        t->ax[a].prev_ref_q16 = t->ax[a].ref_q16;
+        t->ax[a].ref_q16 = ref_q16[a];
+    }
+    rig_axes_step(&t->model, t->tick, ref_q16, &t->out);
     ++t->tick;
     rig_target_emit(t);
 }
@@ -154,11 +196,34 @@ void rig_target_step_loop(rig_target_t *t, int32_t ref_q16)
 /* ---------------------------------------------------------------- buffer */
 static void rig_target_clear_buffer(rig_target_t *t)
 {
-    t->head = 0u;
-    t->count = 0u;
-    t->expected_seq = 0u;
-    t->received = 0u;
+    unsigned a;
+    for (a = 0u; a < (unsigned)RIG_MAX_AXES; ++a) {
+        t->ax[a].head = 0u;
+        t->ax[a].count = 0u;
+        t->ax[a].expected_seq = 0u;
+        t->ax[a].received = 0u;
+    }
     t->drive_len = 0u;
+}
+
+/* The virtual rig homed, at rest at 0 mm, and its outputs 0. */
+static void rig_target_home(rig_target_t *t)
+{
+    unsigned a;
+    rig_axes_init(&t->model, &t->ac);
+    for (a = 0u; a < (unsigned)RIG_MAX_AXES; ++a) {
+        rig_target_axis_t *x = &t->ax[a];
+        rig_loop_out_t *o = &t->out.axis[a];
+        x->ref_q16 = 0;
+        x->prev_ref_q16 = 0;
+        o->pos_mm_q16 = 0;
+        o->true_pos_mm_q16 = 0;
+        o->vel_mm_s_q16 = 0;
+        o->valve_cmd_q30 = 0;
+        o->force_n_q8 = 0;
+        t->out.accel_q16[a] = 0;
+        t->out.f_platen_q8[a] = 0;
+    }
 }
 
 static void rig_target_arm(rig_target_t *t)
@@ -168,14 +233,7 @@ static void rig_target_arm(rig_target_t *t)
     t->tick = 0u;
     t->resp_seq = 0u;
     t->pend = false;
-    t->ref_q16 = 0;
-    t->prev_ref_q16 = 0;
-    rig_loop_init(&t->loop, &t->coeffs); /* the virtual rig starts homed, at rest */
-    t->out.pos_mm_q16 = 0;
-    t->out.true_pos_mm_q16 = 0;
-    t->out.vel_mm_s_q16 = 0;
-    t->out.valve_cmd_q30 = 0;
-    t->out.force_n_q8 = 0;
+    rig_target_home(t); /* every play starts from the same state */
     rig_target_set_state(t, RIG_STATE_ARMED);
 }
 
@@ -187,21 +245,54 @@ bool rig_target_tick_due(const rig_target_t *t)
 
 bool rig_target_tick_ready(const rig_target_t *t)
 {
-    return t->ramping || ((t->state == RIG_STATE_RUNNING) && (t->count > 0u));
+    return t->ramping || ((t->state == RIG_STATE_RUNNING) && (rig_target_buffered(t) > 0u));
+}
+
+/* Axis a's next drive sample within its software stroke and velocity
+ * limits; the fault bits of the limits it hit. */
+static uint8_t rig_target_take(rig_target_t *t, unsigned a, int32_t *out)
+{
+    rig_target_axis_t *x = &t->ax[a];
+    const rig_limits_t *l = &t->ac.axis[a].limits;
+    int32_t s = x->buf[x->head];
+    const int32_t half = l->half_stroke_mm_q16;
+    const int32_t step_max = l->step_max_mm_q16;
+    int64_t step;
+    uint8_t bits = 0u;
+    x->head = (x->head + 1u) & RIG_TARGET_CAP_MASK;
+    --x->count;
+    if (s > half) {
+        s = half;
+        bits |= RIG_FAULT_STROKE_LIMIT;
+    } else if (s < -half) {
+        s = -half;
+        bits |= RIG_FAULT_STROKE_LIMIT;
+    }
+    step = (int64_t)s - x->ref_q16;
+    if (step > step_max) {
+        s = rig_sat_s32((int64_t)x->ref_q16 + step_max);
+        bits |= RIG_FAULT_VELOCITY_LIMIT;
+    } else if (step < -(int64_t)step_max) {
+        s = rig_sat_s32((int64_t)x->ref_q16 - step_max);
+        bits |= RIG_FAULT_VELOCITY_LIMIT;
+    }
+    *out = s;
+    return bits;
 }
 
 void rig_target_tick(rig_target_t *t, uint32_t now_us, uint32_t late_us)
 {
-    int32_t s;
-    int32_t half;
-    int32_t step_max;
-    int64_t step;
+    int32_t s[RIG_MAX_AXES];
     uint8_t bits = 0u;
+    uint16_t ext = 0u;
+    uint8_t axis = 0u;
+    unsigned a;
+    const unsigned n = RIG_TARGET_N(t);
 
     if (late_us > t->cnt.worst_lateness_us) {
         t->cnt.worst_lateness_us = late_us;
     }
-    if (late_us > 1000000u / t->coeffs.rate_hz) {
+    if (late_us > 1000000u / rig_target_rate_hz(t)) {
         rig_count(&t->cnt.late_ticks);
     }
     if (t->ramping) {
@@ -211,42 +302,49 @@ void rig_target_tick(rig_target_t *t, uint32_t now_us, uint32_t late_us)
     if (t->state != RIG_STATE_RUNNING) {
         return;
     }
-    if (t->count == 0u) {
-        rig_count(&t->cnt.underruns);
-        rig_target_safe_stop(t, RIG_FAULT_UNDERRUN, false);
-        rig_ramp_tick(t);
-        return;
+    for (a = 0u; a < n; ++a) {
+        if (t->ax[a].count == 0u) {
+            rig_count(&t->cnt.underruns);
+            rig_target_safe_stop_axis(t, RIG_FAULT_UNDERRUN, 0u, (uint8_t)(a + 1u), false);
+            rig_ramp_tick(t);
+            return;
+        }
     }
-    s = t->buf[t->head];
-    t->head = (t->head + 1u) & RIG_TARGET_CAP_MASK;
-    --t->count;
-    if (t->count == 0u) {
+    /* software limits of each axis: clamp, count, and stop every axis */
+    for (a = 0u; a < n; ++a) {
+        const uint8_t b = rig_target_take(t, a, &s[a]);
+        if ((b != 0u) && (bits == 0u)) {
+            axis = (uint8_t)(a + 1u);
+        }
+        bits = (uint8_t)(bits | b);
+    }
+    if (rig_target_buffered(t) == 0u) {
         t->empty_since_us = now_us;
     }
-
-    /* software limits: clamp, count, and stop */
-    half = t->coeffs.limits.half_stroke_mm_q16;
-    if (s > half) {
-        s = half;
-        bits |= RIG_FAULT_STROKE_LIMIT;
-    } else if (s < -half) {
-        s = -half;
-        bits |= RIG_FAULT_STROKE_LIMIT;
+#if RIG_MAX_AXES > 1
+    /* the warp limit between the axes, on the limited references */
+    if ((n > 1u) && (t->ac.warp_max_q16 > 0)) {
+        int32_t prev[RIG_MAX_AXES];
+        for (a = 0u; a < n; ++a) {
+            prev[a] = t->ax[a].ref_q16;
+        }
+        if (rig_warp_limit(t->ac.warp_w_q24, prev, s, n, t->ac.warp_max_q16) != 0) {
+            ext = RIG_PROTO_FAULT_EXT_WARP;
+        }
     }
-    step_max = t->coeffs.limits.step_max_mm_q16;
-    step = (int64_t)s - t->ref_q16;
-    if (step > step_max) {
-        s = rig_sat_s32((int64_t)t->ref_q16 + step_max);
-        bits |= RIG_FAULT_VELOCITY_LIMIT;
-    } else if (step < -(int64_t)step_max) {
-        s = rig_sat_s32((int64_t)t->ref_q16 - step_max);
-        bits |= RIG_FAULT_VELOCITY_LIMIT;
-    }
+#endif
     ++t->consumed;
     rig_target_step_loop(t, s);
-    if (bits != 0u) {
+    if ((n > 1u) && ((bits & RIG_FAULT_STROKE_LIMIT) != 0u)) {
+        /* an axis held at its stroke: every axis holds in this tick, as
+         * at a stroke in the ramp (rig_ramp.h), so none keeps moving */
+        for (a = 0u; a < n; ++a) {
+            t->ax[a].prev_ref_q16 = t->ax[a].ref_q16;
+        }
+    }
+    if ((bits != 0u) || (ext != 0u)) {
         rig_count(&t->cnt.clamps);
-        rig_target_safe_stop(t, bits, false);
+        rig_target_safe_stop_axis(t, bits, ext, axis, false);
     } else if (t->consumed >= t->drive_len) {
         rig_target_flush(t);
         rig_target_set_state(t, RIG_STATE_DONE);
@@ -255,17 +353,17 @@ void rig_target_tick(rig_target_t *t, uint32_t now_us, uint32_t late_us)
 
 /* ---------------------------------------------------------------- rx side */
 /* 0: in sequence; 1: accepted after a gap (lost frames counted); -1: repeat. */
-static int rig_target_check_counter(rig_target_t *t, rig_msg_t msg, uint8_t counter)
+static int rig_target_check_counter(rig_target_t *t, rig_msg_t msg, uint8_t axis, uint8_t counter)
 {
     uint8_t d;
-    if (!t->rx_synced[msg]) {
-        t->rx_synced[msg] = true;
-        t->rx_last[msg] = counter;
+    if (!t->rx_synced[axis][msg]) {
+        t->rx_synced[axis][msg] = true;
+        t->rx_last[axis][msg] = counter;
         return 0;
     }
-    d = (uint8_t)((counter - t->rx_last[msg]) & 0x0Fu);
+    d = (uint8_t)((counter - t->rx_last[axis][msg]) & 0x0Fu);
     if (d == 1u) {
-        t->rx_last[msg] = counter;
+        t->rx_last[axis][msg] = counter;
         return 0;
     }
     if ((d >= 2u) && (d <= 7u)) {
@@ -273,7 +371,7 @@ static int rig_target_check_counter(rig_target_t *t, rig_msg_t msg, uint8_t coun
         for (k = 1u; k < d; ++k) {
             rig_count(&t->cnt.lost_frames);
         }
-        t->rx_last[msg] = counter;
+        t->rx_last[axis][msg] = counter;
         return 1;
     }
     rig_count(&t->cnt.counter_errors);
@@ -282,9 +380,11 @@ static int rig_target_check_counter(rig_target_t *t, rig_msg_t msg, uint8_t coun
 
 static void rig_target_resync(rig_target_t *t)
 {
-    unsigned k;
-    for (k = 0u; k < (unsigned)RIG_MSG_N_RX; ++k) {
-        t->rx_synced[k] = false;
+    unsigned a, k;
+    for (a = 0u; a < (unsigned)RIG_MAX_AXES; ++a) {
+        for (k = 0u; k < (unsigned)RIG_MSG_N_RX; ++k) {
+            t->rx_synced[a][k] = false;
+        }
     }
 }
 
@@ -297,6 +397,7 @@ static rig_target_result_t rig_target_ignored(rig_target_t *t)
 static rig_target_result_t rig_target_on_command(rig_target_t *t, const rig_proto_command_t *c,
                                                  uint32_t now_us)
 {
+    unsigned k;
     switch (c->code) {
     case RIG_CMD_ARM:
         if ((t->state != RIG_STATE_IDLE) && (t->state != RIG_STATE_ARMED)) {
@@ -316,9 +417,12 @@ static rig_target_result_t rig_target_on_command(rig_target_t *t, const rig_prot
             return rig_target_ignored(t);
         }
         t->drive_len = c->drive_length;
-        if (t->received > t->drive_len) { /* padding sample of an odd drive */
-            t->count -= t->received - t->drive_len;
-            t->received = t->drive_len;
+        for (k = 0u; k < RIG_TARGET_N(t); ++k) {
+            rig_target_axis_t *x = &t->ax[k];
+            if (x->received > t->drive_len) { /* padding sample of an odd drive */
+                x->count -= x->received - t->drive_len;
+                x->received = t->drive_len;
+            }
         }
         t->consumed = 0u;
         t->tick = 0u;
@@ -344,6 +448,8 @@ static rig_target_result_t rig_target_on_command(rig_target_t *t, const rig_prot
             return rig_target_ignored(t);
         }
         t->faults = 0u;
+        t->faults_ext = 0u;
+        t->fault_axis = 0u;
         rig_target_clear_buffer(t);
         rig_target_set_state(t, RIG_STATE_IDLE);
         return RIG_TARGET_OK;
@@ -352,47 +458,51 @@ static rig_target_result_t rig_target_on_command(rig_target_t *t, const rig_prot
     }
 }
 
-static rig_target_result_t rig_target_on_drive(rig_target_t *t, const rig_proto_stream_t *d,
-                                               int gap)
+/* A drive frame of 0-based axis `axis`. */
+static rig_target_result_t rig_target_on_drive(rig_target_t *t, uint8_t axis,
+                                               const rig_proto_stream_t *d, int gap)
 {
+    rig_target_axis_t *x = &t->ax[axis];
+    const uint8_t fault_axis = (uint8_t)(axis + 1u);
     uint32_t n = 2u;
     uint32_t k;
     if (t->ramping || ((t->state != RIG_STATE_ARMED) && (t->state != RIG_STATE_RUNNING))) {
         return rig_target_ignored(t);
     }
-    if ((t->state == RIG_STATE_RUNNING) && (t->received >= t->drive_len)) {
+    if ((t->state == RIG_STATE_RUNNING) && (x->received >= t->drive_len)) {
         return rig_target_ignored(t); /* beyond the announced drive length */
     }
     if (gap != 0) {
-        rig_target_safe_stop(t, RIG_FAULT_DRIVE_SEQUENCE, false);
+        rig_target_safe_stop_axis(t, RIG_FAULT_DRIVE_SEQUENCE, 0u, fault_axis, false);
         return RIG_TARGET_E_SEQUENCE;
     }
-    if (d->seq != t->expected_seq) {
+    if (d->seq != x->expected_seq) {
         rig_count(&t->cnt.seq_errors);
-        rig_target_safe_stop(t, RIG_FAULT_DRIVE_SEQUENCE, false);
+        rig_target_safe_stop_axis(t, RIG_FAULT_DRIVE_SEQUENCE, 0u, fault_axis, false);
         return RIG_TARGET_E_SEQUENCE;
     }
-    if ((t->state == RIG_STATE_RUNNING) && (t->drive_len - t->received == 1u)) {
+    if ((t->state == RIG_STATE_RUNNING) && (t->drive_len - x->received == 1u)) {
         n = 1u;
     }
-    if (t->count + n > RIG_TARGET_BUFFER_SAMPLES) {
+    if (x->count + n > RIG_TARGET_BUFFER_SAMPLES) {
         rig_count(&t->cnt.buffer_overflows);
-        rig_target_safe_stop(t, RIG_FAULT_BUFFER_OVERFLOW, false);
+        rig_target_safe_stop_axis(t, RIG_FAULT_BUFFER_OVERFLOW, 0u, fault_axis, false);
         return RIG_TARGET_E_OVERFLOW;
     }
     for (k = 0u; k < n; ++k) {
-        t->buf[(t->head + t->count) & RIG_TARGET_CAP_MASK] = d->sample[k];
-        ++t->count;
+        x->buf[(x->head + x->count) & RIG_TARGET_CAP_MASK] = d->sample[k];
+        ++x->count;
     }
-    t->received += n;
-    t->expected_seq = (t->expected_seq + 1u) & RIG_SEQ_MASK;
+    x->received += n;
+    x->expected_seq = (x->expected_seq + 1u) & RIG_SEQ_MASK;
     return RIG_TARGET_OK;
 }
 
 rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint8_t *data,
                                         uint8_t len, uint32_t now_us)
 {
-    rig_msg_t msg = rig_proto_classify(id, t->cfg.node);
+    uint8_t axis = 0u;
+    rig_msg_t msg = rig_proto_classify_axis(id, t->cfg.node, (uint8_t)RIG_TARGET_N(t), &axis);
     int gap = 0;
 
     if ((msg == RIG_MSG_UNKNOWN) || ((unsigned)msg >= (unsigned)RIG_MSG_N_RX)) {
@@ -415,8 +525,8 @@ rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint
         }
         if ((c.code == RIG_CMD_ARM) || (c.code == RIG_CMD_RESET)) {
             rig_target_resync(t);
-            (void)rig_target_check_counter(t, msg, c.counter);
-        } else if (rig_target_check_counter(t, msg, c.counter) < 0) {
+            (void)rig_target_check_counter(t, msg, 0u, c.counter);
+        } else if (rig_target_check_counter(t, msg, 0u, c.counter) < 0) {
             return RIG_TARGET_E_COUNTER;
         }
         t->last_host_us = now_us;
@@ -427,7 +537,7 @@ rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint
         if (rig_proto_decode_heartbeat(data, len, &counter) != 0) {
             break;
         }
-        if (rig_target_check_counter(t, msg, counter) < 0) {
+        if (rig_target_check_counter(t, msg, 0u, counter) < 0) {
             return RIG_TARGET_E_COUNTER;
         }
         t->last_host_us = now_us;
@@ -438,7 +548,7 @@ rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint
         if (rig_proto_decode_param(data, len, &p) != 0) {
             break;
         }
-        if (rig_target_check_counter(t, msg, p.counter) < 0) {
+        if (rig_target_check_counter(t, msg, 0u, p.counter) < 0) {
             return RIG_TARGET_E_COUNTER;
         }
         t->last_host_us = now_us;
@@ -450,12 +560,12 @@ rig_target_result_t rig_target_on_frame(rig_target_t *t, uint32_t id, const uint
         if (rig_proto_decode_drive(data, len, &d) != 0) {
             break;
         }
-        gap = rig_target_check_counter(t, msg, d.counter);
+        gap = rig_target_check_counter(t, msg, axis, d.counter);
         if (gap < 0) {
             return RIG_TARGET_E_COUNTER;
         }
         t->last_host_us = now_us;
-        return rig_target_on_drive(t, &d, gap);
+        return rig_target_on_drive(t, axis, &d, gap);
     }
     case RIG_MSG_PARAM_ACK: /* target -> host kinds: filtered out above */
     case RIG_MSG_STATUS:
@@ -493,16 +603,20 @@ static uint32_t rig_target_free_run_stall_us(uint32_t timeout_us)
 
 void rig_target_poll(rig_target_t *t, uint32_t now_us)
 {
-    uint32_t timeout_us = t->coeffs.heartbeat_timeout_ms * 1000u;
+    uint32_t timeout_us = t->ac.axis[0].heartbeat_timeout_ms * 1000u;
     if ((t->state == RIG_STATE_RUNNING) && !t->ramping) {
         if (rig_target_elapsed(now_us, t->last_host_us) > timeout_us) {
             rig_target_safe_stop(t, RIG_FAULT_HEARTBEAT, false);
-        } else if (t->count > 0u) {
+        } else if (rig_target_buffered(t) > 0u) {
             t->empty_since_us = now_us;
         } else if (t->cfg.free_run && (rig_target_elapsed(now_us, t->empty_since_us) >
                                        rig_target_free_run_stall_us(timeout_us))) {
+            unsigned a = 0u;
+            while ((a + 1u < RIG_TARGET_N(t)) && (t->ax[a].count > 0u)) {
+                ++a; /* the first axis whose buffer is empty */
+            }
             rig_count(&t->cnt.underruns);
-            rig_target_safe_stop(t, RIG_FAULT_UNDERRUN, false);
+            rig_target_safe_stop_axis(t, RIG_FAULT_UNDERRUN, 0u, (uint8_t)(a + 1u), false);
         }
     }
     if (!t->status_sent ||
@@ -524,44 +638,72 @@ void rig_target_shutdown(rig_target_t *t, uint32_t now_us)
     rig_target_safe_stop(t, RIG_FAULT_SHUTDOWN, false);
 }
 
-int rig_target_bus_fits(const rig_coeffs_t *c, uint32_t rate_hz, bool valve, bool force)
+int rig_target_bus_fits(const rig_axes_coeffs_t *ac, uint32_t rate_hz, unsigned valve, bool force,
+                        bool accel)
 {
-    const rig_busload_cfg_t bl = { rate_hz, 1u, (uint8_t)(valve ? 1u : 0u),
-                                   (uint8_t)(force ? 1u : 0u), 0u };
-    return rig_busload_fits(&bl, c->bus_bitrate);
+    const unsigned n = (RIG_MAX_AXES == 1) ? 1u : (unsigned)ac->n;
+    const rig_busload_cfg_t bl = { rate_hz, (uint8_t)n, (uint8_t)valve, (uint8_t)(force ? 1u : 0u),
+                                   (uint8_t)(accel ? n : 0u) };
+    return rig_busload_fits(&bl, ac->axis[0].bus_bitrate);
+}
+
+unsigned rig_target_valve_streams(const rig_target_t *t)
+{
+    unsigned a, k = 0u;
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        k += t->ax[a].stream_valve ? 1u : 0u;
+    }
+    return k;
 }
 
 rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *cfg,
-                                    const rig_coeffs_t *coeffs, const rig_port_t *port,
+                                    const rig_axes_coeffs_t *ac, const rig_port_t *port,
                                     uint32_t now_us)
 {
-    unsigned k;
-    if ((t == NULL) || (cfg == NULL) || (coeffs == NULL) || (port == NULL) || (port->vt == NULL) ||
+    unsigned a, k;
+    if ((t == NULL) || (cfg == NULL) || (ac == NULL) || (port == NULL) || (port->vt == NULL) ||
         (port->vt->tx == NULL) || (cfg->node < RIG_PROTO_NODE_MIN) ||
-        (cfg->node > RIG_PROTO_NODE_MAX) || (coeffs->rate_hz == 0u)) {
+        (cfg->node > RIG_PROTO_NODE_MAX) || (rig_axes_check(ac) != RIG_OK) ||
+        (ac->axis[0].rate_hz == 0u)) {
         return RIG_TARGET_E_ARG;
+    }
+    for (a = 1u; a < ((RIG_MAX_AXES == 1) ? 1u : (unsigned)ac->n); ++a) { /* one tick rate */
+        if (ac->axis[a].rate_hz != ac->axis[0].rate_hz) {
+            return RIG_TARGET_E_ARG;
+        }
     }
     /* a bus of known bit rate that cannot carry the play; the start-up
      * conversion refuses it first, with the plant file's line */
-    if (!rig_target_bus_fits(coeffs, coeffs->rate_hz, false, false)) {
+    if (!rig_target_bus_fits(ac, ac->axis[0].rate_hz, 0u, false, false)) {
         return RIG_TARGET_E_ARG;
     }
     t->cfg = *cfg;
     t->port = *port;
-    t->coeffs = *coeffs;
+    t->ac = *ac;
+    t->plant_warp_max_q16 = ac->warp_max_q16;
     t->state = RIG_STATE_IDLE;
     t->faults = 0u;
+    t->faults_ext = 0u;
+    t->fault_axis = 0u;
     t->ramping = false;
-    t->stream_valve = false;
     t->stream_force = false;
-    for (k = 0u; k < RIG_TARGET_BUFFER_SAMPLES; ++k) {
-        t->buf[k] = 0;
+    t->stream_accel = false;
+    for (a = 0u; a < (unsigned)RIG_MAX_AXES; ++a) {
+        for (k = 0u; k < RIG_TARGET_BUFFER_SAMPLES; ++k) {
+            t->ax[a].buf[k] = 0;
+        }
+        t->ax[a].stream_valve = false;
+        for (k = 0u; k < (unsigned)RIG_MSG_N_RX; ++k) {
+            t->rx_last[a][k] = 0u;
+            t->rx_synced[a][k] = false;
+        }
+        for (k = 0u; k < (unsigned)RIG_MSG_N; ++k) {
+            t->tx_counter[a][k] = 0u;
+        }
     }
     rig_target_clear_buffer(t);
     t->consumed = 0u;
     t->tick = 0u;
-    t->ref_q16 = 0;
-    t->prev_ref_q16 = 0;
     {
         const int64_t zero = 0, one = 1;
         rig_ramps_start(&t->ramp, 1u, &zero, &zero, &one);
@@ -569,13 +711,6 @@ rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *
     t->settle_ticks = 0u;
     t->pend = false;
     t->resp_seq = 0u;
-    for (k = 0u; k < (unsigned)RIG_MSG_N_RX; ++k) {
-        t->rx_last[k] = 0u;
-        t->rx_synced[k] = false;
-    }
-    for (k = 0u; k < (unsigned)RIG_MSG_N; ++k) {
-        t->tx_counter[k] = 0u;
-    }
     t->last_host_us = now_us;
     t->empty_since_us = now_us;
     t->last_status_us = now_us;
@@ -584,12 +719,7 @@ rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *
         rig_target_counters_t zero = { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u };
         t->cnt = zero;
     }
-    rig_loop_init(&t->loop, &t->coeffs);
-    t->out.pos_mm_q16 = 0;
-    t->out.true_pos_mm_q16 = 0;
-    t->out.vel_mm_s_q16 = 0;
-    t->out.valve_cmd_q30 = 0;
-    t->out.force_n_q8 = 0;
+    rig_target_home(t);
     t->pend_out = t->out;
     return RIG_TARGET_OK;
 }

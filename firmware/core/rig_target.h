@@ -11,6 +11,13 @@
  *
  * Q formats: positions mm Q16.16, valve command Q1.30 (rig_loop.h); the ramp
  * keeps position and step in mm Q32.32 (int64) for sub-LSB acceleration.
+ *
+ * Axes (issue 18, protocol 3): the target runs the rig_axes_coeffs_t's n
+ * axes (1 .. RIG_MAX_AXES) at one tick, each with its own drive stream, ring
+ * buffer, references, software limits and response streams. A tick runs
+ * when every axis has its sample; a limit on any axis, or the warp limit
+ * between them, starts the safe ramp of every axis, and all reach their hold
+ * in the same tick (rig_ramp.h). One axis is today's target, frame for frame.
  */
 #ifndef RIG_TARGET_H
 #define RIG_TARGET_H
@@ -18,6 +25,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "rig_axes.h"
 #include "rig_loop.h"
 #include "rig_port.h"
 #include "rig_proto.h"
@@ -93,44 +101,59 @@ typedef struct rig_target_config {
     bool free_run; /* underrun rule when ticks do not wait for the clock (PROTOCOL.md) */
 } rig_target_config_t;
 
-typedef struct rig_target {
-    rig_target_config_t cfg;
-    rig_port_t port;
-    rig_coeffs_t coeffs; /* own copy: parameter writes change it */
-    rig_loop_t loop;
-    rig_loop_out_t out; /* last tick's outputs */
+/* The axes a target of coefficients ac runs: a constant 1 on a one-axis
+ * build (the board), so that its loops over the axes fold away. */
+#define RIG_TARGET_N(t) ((RIG_MAX_AXES == 1) ? 1u : (unsigned)(t)->ac.n)
 
-    rig_state_t state;
-    uint8_t faults; /* latched cause bits */
-    bool ramping;
-    bool stream_valve;
-    bool stream_force; /* also RIG_FORCE (the plant has a load cell) */
-
+/* One axis's drive stream and references. */
+typedef struct rig_target_axis {
     /* drive ring buffer, mm Q16.16 */
     int32_t buf[RIG_TARGET_BUFFER_SAMPLES];
     uint32_t head;         /* index of the oldest sample */
     uint32_t count;        /* samples buffered */
     uint32_t expected_seq; /* next drive frame SEQ */
-    uint32_t drive_len;    /* samples of the drive (START) */
     uint32_t received;     /* drive samples accepted since ARM */
-    uint32_t consumed;     /* drive samples consumed since START */
-    uint32_t tick;         /* ticks run since START (drive + ramp) */
-
-    /* reference history and ramp (mm Q32.32) */
+    /* reference history, mm Q16.16 */
     int32_t ref_q16;
     int32_t prev_ref_q16;
-    rig_ramps_t ramp; /* one axis here (rig_ramp.h) */
+    bool stream_valve; /* also the axis's RIG_VALVE */
+} rig_target_axis_t;
+
+typedef struct rig_target {
+    rig_target_config_t cfg;
+    rig_port_t port;
+    rig_axes_coeffs_t ac;       /* own copy: parameter writes change it; ac.axis[0]'s rate_hz,
+                             heartbeat_timeout_ms and bus_bitrate are the target's */
+    rig_axes_t model;           /* the virtual rig: every axis, and the coupled specimen */
+    rig_axes_out_t out;         /* last tick's outputs */
+    int32_t plant_warp_max_q16; /* the plant file's warp limit: LIMIT_WARP's ceiling */
+
+    rig_state_t state;
+    uint8_t faults;      /* latched cause bits */
+    uint16_t faults_ext; /* latched FAULTS_EXT bits (RIG_PROTO_FAULT_EXT_*) */
+    uint8_t fault_axis;  /* 1..n: the axis whose fault started the ramp; 0: none of one axis */
+    bool ramping;
+    bool stream_force; /* also RIG_FORCE (axis 1's load cell) */
+    bool stream_accel; /* also every axis's RIG_ACCEL (a coupled specimen) */
+
+    rig_target_axis_t ax[RIG_MAX_AXES];
+    uint32_t drive_len; /* samples of the drive (START), every axis */
+    uint32_t consumed;  /* drive samples consumed since START, every axis */
+    uint32_t tick;      /* ticks run since START (drive + ramp) */
+
+    /* the ramp of every axis (rig_ramp.h) */
+    rig_ramps_t ramp;
     uint32_t settle_ticks;
 
     /* response pairing */
-    rig_loop_out_t pend_out; /* the first tick of a frame pair */
+    rig_axes_out_t pend_out; /* the first tick of a frame pair */
     bool pend;
     uint32_t resp_seq;
 
-    /* E2E state: per received id, per sent id */
-    uint8_t rx_last[RIG_MSG_N_RX];
-    bool rx_synced[RIG_MSG_N_RX];
-    uint8_t tx_counter[RIG_MSG_N];
+    /* E2E state: per received id, per sent id (the per-axis streams per axis) */
+    uint8_t rx_last[RIG_MAX_AXES][RIG_MSG_N_RX];
+    bool rx_synced[RIG_MAX_AXES][RIG_MSG_N_RX];
+    uint8_t tx_counter[RIG_MAX_AXES][RIG_MSG_N];
 
     /* timers (us, wrap-safe differences) */
     uint32_t last_host_us;
@@ -141,10 +164,11 @@ typedef struct rig_target {
     rig_target_counters_t cnt;
 } rig_target_t;
 
-/* Sets up the target in IDLE with a copy of the coefficients (their
- * limits/heartbeat_timeout_ms are the start values). */
+/* Sets up the target in IDLE with a copy of the coefficients of its axes
+ * (their limits/heartbeat_timeout_ms are the start values; a single-axis
+ * program wraps its rig_coeffs_t with rig_axes_coeffs_single). */
 rig_target_result_t rig_target_init(rig_target_t *t, const rig_target_config_t *cfg,
-                                    const rig_coeffs_t *coeffs, const rig_port_t *port,
+                                    const rig_axes_coeffs_t *ac, const rig_port_t *port,
                                     uint32_t now_us);
 
 /* One received classic frame (11-bit id). Malformed frames are counted and
@@ -192,12 +216,32 @@ static inline uint8_t rig_target_faults(const rig_target_t *t)
 /* The tick rate in effect (a RATE_HZ write changes it in IDLE), Hz. */
 static inline uint32_t rig_target_rate_hz(const rig_target_t *t)
 {
-    return t->coeffs.rate_hz;
+    return t->ac.axis[0].rate_hz;
 }
-/* Free drive-buffer space, samples. */
+/* Samples buffered on the axis that has the fewest (a tick needs one on every axis). */
+static inline uint32_t rig_target_buffered(const rig_target_t *t)
+{
+    uint32_t m = t->ax[0].count;
+    unsigned a;
+    for (a = 1u; a < RIG_TARGET_N(t); ++a) {
+        m = (t->ax[a].count < m) ? t->ax[a].count : m;
+    }
+    return m;
+}
+/* Free drive-buffer space, samples: that of the fullest axis. */
 static inline uint32_t rig_target_free(const rig_target_t *t)
 {
-    return RIG_TARGET_BUFFER_SAMPLES - t->count;
+    uint32_t m = t->ax[0].count;
+    unsigned a;
+    for (a = 1u; a < RIG_TARGET_N(t); ++a) {
+        m = (t->ax[a].count > m) ? t->ax[a].count : m;
+    }
+    return RIG_TARGET_BUFFER_SAMPLES - m;
+}
+/* The target's axes. */
+static inline unsigned rig_target_axes(const rig_target_t *t)
+{
+    return RIG_TARGET_N(t);
 }
 static inline const rig_target_counters_t *rig_target_counters(const rig_target_t *t)
 {

@@ -10,17 +10,24 @@
 #include "rig_target.h"
 
 /* ---- rig_target.c */
-/* The next alive counter of a transmitted message kind (mod 16). */
+/* The next alive counter of a transmitted message kind (mod 16): axis 1's,
+ * or the 0-based axis's of a per-axis stream. */
 uint8_t rig_target_next_counter(rig_target_t *t, rig_msg_t msg);
+uint8_t rig_target_next_counter_axis(rig_target_t *t, rig_msg_t msg, unsigned axis);
 /* Queues an encoded frame of `len` bytes (nothing when len <= 0). */
 void rig_target_tx(rig_target_t *t, rig_msg_t msg, const uint8_t *buf, int len);
-/* Runs one loop tick at reference ref_q16 and pairs its response sample. */
-void rig_target_step_loop(rig_target_t *t, int32_t ref_q16);
+/* Runs one tick of every axis at references ref_q16[axis] and pairs its
+ * response samples. */
+void rig_target_step_loop(rig_target_t *t, const int32_t ref_q16[]);
 /* Sends the last, half-filled response frame, if any. */
 void rig_target_flush(rig_target_t *t);
-/* 1 when one axis at `rate_hz` with these streams fits the bus of c->bus_bitrate
- * (rig_busload.h; 0, not known: always). */
-int rig_target_bus_fits(const rig_coeffs_t *c, uint32_t rate_hz, bool valve, bool force);
+/* 1 when ac's axes at `rate_hz` with these streams (`valve` axes streaming
+ * RIG_VALVE, axis 1's force, every axis's remote sensor) fit the bus of
+ * ac->axis[0].bus_bitrate (rig_busload.h; 0, not known: always). */
+int rig_target_bus_fits(const rig_axes_coeffs_t *ac, uint32_t rate_hz, unsigned valve, bool force,
+                        bool accel);
+/* The axes that stream RIG_VALVE now. */
+unsigned rig_target_valve_streams(const rig_target_t *t);
 
 /* ---- rig_ramp.c: the safe ramp (PROTOCOL.md) */
 /* Starts the ramp from the last reference with its last velocity, clamped to

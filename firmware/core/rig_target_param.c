@@ -12,21 +12,19 @@
  *
  * Axes (protocol 3): a per-axis parameter (scope AX) is the request's AXIS's;
  * an AXIS the target does not have, or a shared parameter's AXIS other than
- * 0, answers BAD_AXIS with the value 0 and changes nothing. This target runs
- * one axis (RIG_TARGET_AXES): AXES reads 1, LIMIT_WARP (two axes or more) and
- * STREAM_ACCEL (a coupled specimen's sensors) read 0 and a write answers
- * UNSUPPORTED, but for STREAM_ACCEL = 0 (nothing to switch off).
+ * 0, answers BAD_AXIS with the value 0 and changes nothing. LIMIT_WARP needs
+ * 2 axes or more and a plant file with limits.warp_mm, STREAM_ACCEL = 1 a
+ * coupled specimen's sensors (else UNSUPPORTED).
  */
 #include <stddef.h>
 
 #include "rig_fixed.h"
 #include "rig_target_internal.h"
 
-typedef int32_t (*rig_param_get_fn)(const rig_target_t *t);
-typedef uint8_t (*rig_param_set_fn)(rig_target_t *t, int32_t v);
-
-/* The axes this target runs. */
-#define RIG_TARGET_AXES 1u
+/* Getters and setters take the 0-based axis: the request's AXIS for a
+ * per-axis parameter, 0 for a shared one. */
+typedef int32_t (*rig_param_get_fn)(const rig_target_t *t, unsigned axis);
+typedef uint8_t (*rig_param_set_fn)(rig_target_t *t, unsigned axis, int32_t v);
 
 typedef struct rig_param_def {
     uint8_t id;
@@ -57,49 +55,57 @@ static uint8_t rig_param_result(rig_result_t r)
 }
 
 /* ---------------------------------------------------------------- rate */
-static int32_t rig_param_get_rate_hz(const rig_target_t *t)
+static int32_t rig_param_get_rate_hz(const rig_target_t *t, unsigned axis)
 {
-    return (int32_t)t->coeffs.rate_hz;
+    (void)axis;
+    return (int32_t)rig_target_rate_hz(t);
 }
 
-/* The port rebuilds the coefficients at the new rate (its start-up
- * conversion); the run-time gains, limits and timeout are kept. */
-static uint8_t rig_param_set_rate_hz(rig_target_t *t, int32_t v)
+/* The port rebuilds every axis's coefficients at the new rate (its start-up
+ * conversion); the run-time gains, limits, warp limit and timeout are kept. */
+static uint8_t rig_param_set_rate_hz(rig_target_t *t, unsigned axis, int32_t v)
 {
-    rig_coeffs_t c;
-    const rig_limits_t l = t->coeffs.limits;
+    rig_axes_coeffs_t c;
+    unsigned a;
+    (void)axis;
     if (t->port.vt->set_rate == NULL) {
         return RIG_PARAM_UNSUPPORTED;
     }
-    if (!rig_target_bus_fits(&t->coeffs, (uint32_t)v, t->stream_valve, t->stream_force)) {
+    if (!rig_target_bus_fits(&t->ac, (uint32_t)v, rig_target_valve_streams(t), t->stream_force,
+                             t->stream_accel)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
-    c = t->coeffs;
-    if (t->port.vt->set_rate(t->port.ctx, (uint32_t)v, &c) != 0) {
+    c = t->ac;
+    if ((t->port.vt->set_rate(t->port.ctx, (uint32_t)v, &c) != 0) || (c.n != t->ac.n) ||
+        (rig_axes_check(&c) != RIG_OK)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
-    if ((rig_coeffs_set_gains(&c, &t->coeffs.gains) != RIG_OK) ||
-        (rig_coeffs_set_limits(&c, l.stroke_mm_q16, l.velocity_mm_s_q16, l.accel_mm_s2) !=
-         RIG_OK)) {
-        return RIG_PARAM_OUT_OF_RANGE;
+    for (a = 0u; a < RIG_TARGET_N(t); ++a) {
+        const rig_limits_t l = t->ac.axis[a].limits;
+        if ((rig_coeffs_set_gains(&c.axis[a], &t->ac.axis[a].gains) != RIG_OK) ||
+            (rig_coeffs_set_limits(&c.axis[a], l.stroke_mm_q16, l.velocity_mm_s_q16,
+                                   l.accel_mm_s2) != RIG_OK)) {
+            return RIG_PARAM_OUT_OF_RANGE;
+        }
+        c.axis[a].heartbeat_timeout_ms = t->ac.axis[a].heartbeat_timeout_ms;
     }
-    c.heartbeat_timeout_ms = t->coeffs.heartbeat_timeout_ms;
-    t->coeffs = c;
+    c.warp_max_q16 = t->ac.warp_max_q16;
+    t->ac = c;
     return RIG_PARAM_OK;
 }
 
 /* ---------------------------------------------------------------- gains */
 /* A gain that does not fit its Q format at the current rate is refused. */
-#define RIG_PARAM_GAIN(field, member)                                  \
-    static int32_t rig_param_get_##field(const rig_target_t *t)        \
-    {                                                                  \
-        return rig_sat_s32(t->coeffs.gains.member);                    \
-    }                                                                  \
-    static uint8_t rig_param_set_##field(rig_target_t *t, int32_t v)   \
-    {                                                                  \
-        rig_pid_gains_t g = t->coeffs.gains;                           \
-        g.member = v;                                                  \
-        return rig_param_result(rig_coeffs_set_gains(&t->coeffs, &g)); \
+#define RIG_PARAM_GAIN(field, member)                                               \
+    static int32_t rig_param_get_##field(const rig_target_t *t, unsigned axis)      \
+    {                                                                               \
+        return rig_sat_s32(t->ac.axis[axis].gains.member);                          \
+    }                                                                               \
+    static uint8_t rig_param_set_##field(rig_target_t *t, unsigned axis, int32_t v) \
+    {                                                                               \
+        rig_pid_gains_t g = t->ac.axis[axis].gains;                                 \
+        g.member = v;                                                               \
+        return rig_param_result(rig_coeffs_set_gains(&t->ac.axis[axis], &g));       \
     }
 RIG_PARAM_GAIN(kp, kp_n)
 RIG_PARAM_GAIN(ki, ki_n)
@@ -109,153 +115,182 @@ RIG_PARAM_GAIN(kff, kff_n)
 
 /* ---------------------------------------------------------------- limits */
 /* Never above the plant file's value (coeffs.plant_limits) nor a hard limit. */
-static uint8_t rig_param_set_limits(rig_target_t *t, int32_t stroke_mm_q16,
+static uint8_t rig_param_set_limits(rig_target_t *t, unsigned axis, int32_t stroke_mm_q16,
                                     int32_t velocity_mm_s_q16, int32_t accel_mm_s2)
 {
     return rig_param_result(
-        rig_coeffs_set_limits(&t->coeffs, stroke_mm_q16, velocity_mm_s_q16, accel_mm_s2));
+        rig_coeffs_set_limits(&t->ac.axis[axis], stroke_mm_q16, velocity_mm_s_q16, accel_mm_s2));
 }
 
-static int32_t rig_param_get_limit_stroke(const rig_target_t *t)
+static int32_t rig_param_get_limit_stroke(const rig_target_t *t, unsigned axis)
 {
-    return rig_param_q16_to_um(t->coeffs.limits.stroke_mm_q16);
+    return rig_param_q16_to_um(t->ac.axis[axis].limits.stroke_mm_q16);
 }
 
-static uint8_t rig_param_set_limit_stroke(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_limit_stroke(rig_target_t *t, unsigned axis, int32_t v)
 {
-    const rig_limits_t *l = &t->coeffs.limits;
-    return rig_param_set_limits(t, rig_param_um_to_q16(v), l->velocity_mm_s_q16, l->accel_mm_s2);
+    const rig_limits_t *l = &t->ac.axis[axis].limits;
+    return rig_param_set_limits(t, axis, rig_param_um_to_q16(v), l->velocity_mm_s_q16,
+                                l->accel_mm_s2);
 }
 
-static int32_t rig_param_get_limit_velocity(const rig_target_t *t)
+static int32_t rig_param_get_limit_velocity(const rig_target_t *t, unsigned axis)
 {
-    return rig_param_q16_to_um(t->coeffs.limits.velocity_mm_s_q16);
+    return rig_param_q16_to_um(t->ac.axis[axis].limits.velocity_mm_s_q16);
 }
 
-static uint8_t rig_param_set_limit_velocity(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_limit_velocity(rig_target_t *t, unsigned axis, int32_t v)
 {
-    const rig_limits_t *l = &t->coeffs.limits;
-    return rig_param_set_limits(t, l->stroke_mm_q16, rig_param_um_to_q16(v), l->accel_mm_s2);
+    const rig_limits_t *l = &t->ac.axis[axis].limits;
+    return rig_param_set_limits(t, axis, l->stroke_mm_q16, rig_param_um_to_q16(v), l->accel_mm_s2);
 }
 
-static int32_t rig_param_get_limit_acceleration(const rig_target_t *t)
+static int32_t rig_param_get_limit_acceleration(const rig_target_t *t, unsigned axis)
 {
-    return t->coeffs.limits.accel_mm_s2;
+    return t->ac.axis[axis].limits.accel_mm_s2;
 }
 
-static uint8_t rig_param_set_limit_acceleration(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_limit_acceleration(rig_target_t *t, unsigned axis, int32_t v)
 {
-    const rig_limits_t *l = &t->coeffs.limits;
-    return rig_param_set_limits(t, l->stroke_mm_q16, l->velocity_mm_s_q16, v);
+    const rig_limits_t *l = &t->ac.axis[axis].limits;
+    return rig_param_set_limits(t, axis, l->stroke_mm_q16, l->velocity_mm_s_q16, v);
+}
+
+/* The warp limit (2 axes or more, a plant file with limits.warp_mm): a
+ * write may tighten it, never loosen it nor switch it off. */
+static int32_t rig_param_get_limit_warp(const rig_target_t *t, unsigned axis)
+{
+    (void)axis;
+    return rig_param_q16_to_um(t->ac.warp_max_q16);
+}
+
+static uint8_t rig_param_set_limit_warp(rig_target_t *t, unsigned axis, int32_t v)
+{
+    const int32_t q16 = rig_param_um_to_q16(v);
+    (void)axis;
+    if ((RIG_TARGET_N(t) < 2u) || (t->plant_warp_max_q16 <= 0)) {
+        return RIG_PARAM_UNSUPPORTED;
+    }
+    if ((q16 <= 0) || (q16 > t->plant_warp_max_q16)) {
+        return RIG_PARAM_OUT_OF_RANGE;
+    }
+    t->ac.warp_max_q16 = q16;
+    return RIG_PARAM_OK;
 }
 
 /* ---------------------------------------------------------------- target */
-static int32_t rig_param_get_heartbeat_timeout(const rig_target_t *t)
+static int32_t rig_param_get_heartbeat_timeout(const rig_target_t *t, unsigned axis)
 {
-    return (int32_t)t->coeffs.heartbeat_timeout_ms;
+    (void)axis;
+    return (int32_t)t->ac.axis[0].heartbeat_timeout_ms;
 }
 
-static uint8_t rig_param_set_heartbeat_timeout(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_heartbeat_timeout(rig_target_t *t, unsigned axis, int32_t v)
 {
-    t->coeffs.heartbeat_timeout_ms = (uint32_t)v;
+    (void)axis;
+    t->ac.axis[0].heartbeat_timeout_ms = (uint32_t)v;
     return RIG_PARAM_OK;
 }
 
-static int32_t rig_param_get_stream_valve(const rig_target_t *t)
+static int32_t rig_param_get_stream_valve(const rig_target_t *t, unsigned axis)
 {
-    return t->stream_valve ? 1 : 0;
+    return t->ax[axis].stream_valve ? 1 : 0;
 }
 
 /* A stream the bus cannot carry at this rate is refused (rig_busload.h). */
-static uint8_t rig_param_set_stream_valve(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_stream_valve(rig_target_t *t, unsigned axis, int32_t v)
 {
-    if (!rig_target_bus_fits(&t->coeffs, t->coeffs.rate_hz, v == 1, t->stream_force)) {
+    const unsigned others = rig_target_valve_streams(t) - (t->ax[axis].stream_valve ? 1u : 0u);
+    if (!rig_target_bus_fits(&t->ac, rig_target_rate_hz(t), others + ((v == 1) ? 1u : 0u),
+                             t->stream_force, t->stream_accel)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
-    t->stream_valve = (v == 1);
+    t->ax[axis].stream_valve = (v == 1);
     return RIG_PARAM_OK;
 }
 
-static int32_t rig_param_get_stream_force(const rig_target_t *t)
+static int32_t rig_param_get_stream_force(const rig_target_t *t, unsigned axis)
 {
+    (void)axis;
     return t->stream_force ? 1 : 0;
 }
 
 /* A plant without a load cell has no force to send. */
-static uint8_t rig_param_set_stream_force(rig_target_t *t, int32_t v)
+static uint8_t rig_param_set_stream_force(rig_target_t *t, unsigned axis, int32_t v)
 {
-    if ((v == 1) && !t->coeffs.load_cell_on) {
+    (void)axis;
+    if ((v == 1) && !t->ac.axis[0].load_cell_on) {
         return RIG_PARAM_UNSUPPORTED;
     }
-    if (!rig_target_bus_fits(&t->coeffs, t->coeffs.rate_hz, t->stream_valve, v == 1)) {
+    if (!rig_target_bus_fits(&t->ac, rig_target_rate_hz(t), rig_target_valve_streams(t), v == 1,
+                             t->stream_accel)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
     t->stream_force = (v == 1);
     return RIG_PARAM_OK;
 }
 
-/* The warp limit needs two axes or more. */
-static int32_t rig_param_get_limit_warp(const rig_target_t *t)
+static int32_t rig_param_get_stream_accel(const rig_target_t *t, unsigned axis)
 {
-    (void)t;
-    return 0;
+    (void)axis;
+    return t->stream_accel ? 1 : 0;
 }
 
-static uint8_t rig_param_set_limit_warp(rig_target_t *t, int32_t v)
+/* Remote sensors come with a coupled specimen (2 axes or more). */
+static uint8_t rig_param_set_stream_accel(rig_target_t *t, unsigned axis, int32_t v)
 {
-    (void)t;
-    (void)v;
-    return RIG_PARAM_UNSUPPORTED;
-}
-
-/* Remote sensors come with a coupled specimen, which needs two axes or more. */
-static int32_t rig_param_get_stream_accel(const rig_target_t *t)
-{
-    (void)t;
-    return 0;
-}
-
-static uint8_t rig_param_set_stream_accel(rig_target_t *t, int32_t v)
-{
-    (void)t;
-    return (v == 0) ? (uint8_t)RIG_PARAM_OK : (uint8_t)RIG_PARAM_UNSUPPORTED;
+    (void)axis;
+    if ((v == 1) && !t->ac.coupled) {
+        return RIG_PARAM_UNSUPPORTED;
+    }
+    if (!rig_target_bus_fits(&t->ac, rig_target_rate_hz(t), rig_target_valve_streams(t),
+                             t->stream_force, v == 1)) {
+        return RIG_PARAM_OUT_OF_RANGE;
+    }
+    t->stream_accel = (v == 1);
+    return RIG_PARAM_OK;
 }
 
 /* ---------------------------------------------------------------- read-only */
-static int32_t rig_param_get_hard_stroke(const rig_target_t *t)
+static int32_t rig_param_get_hard_stroke(const rig_target_t *t, unsigned axis)
 {
     (void)t;
+    (void)axis;
     return (int32_t)RIG_HARD_STROKE_MM * 1000;
 }
 
-static int32_t rig_param_get_hard_velocity(const rig_target_t *t)
+static int32_t rig_param_get_hard_velocity(const rig_target_t *t, unsigned axis)
 {
     (void)t;
+    (void)axis;
     return (int32_t)RIG_HARD_VELOCITY_MM_S * 1000;
 }
 
-static int32_t rig_param_get_hard_valve(const rig_target_t *t)
+static int32_t rig_param_get_hard_valve(const rig_target_t *t, unsigned axis)
 {
     (void)t;
+    (void)axis;
     return rig_sat_s32(((int64_t)RIG_HARD_VALVE_CMD_Q30 * 1000000000) >> 30);
 }
 
-static int32_t rig_param_get_buffer_capacity(const rig_target_t *t)
+static int32_t rig_param_get_buffer_capacity(const rig_target_t *t, unsigned axis)
 {
     (void)t;
+    (void)axis;
     return (int32_t)RIG_TARGET_BUFFER_SAMPLES;
 }
 
-static int32_t rig_param_get_protocol_version(const rig_target_t *t)
+static int32_t rig_param_get_protocol_version(const rig_target_t *t, unsigned axis)
 {
     (void)t;
+    (void)axis;
     return RIG_PROTO_VERSION;
 }
 
-static int32_t rig_param_get_axes(const rig_target_t *t)
+static int32_t rig_param_get_axes(const rig_target_t *t, unsigned axis)
 {
-    (void)t;
-    return (int32_t)RIG_TARGET_AXES;
+    (void)axis;
+    return (int32_t)RIG_TARGET_N(t);
 }
 
 /* ---------------------------------------------------------------- table */
@@ -280,7 +315,7 @@ static const rig_param_def_t *rig_param_find(uint8_t id)
     return NULL;
 }
 
-static uint8_t rig_param_write(rig_target_t *t, const rig_param_def_t *d, int32_t v)
+static uint8_t rig_param_write(rig_target_t *t, const rig_param_def_t *d, unsigned axis, int32_t v)
 {
     if (d->set == NULL) {
         return RIG_PARAM_READ_ONLY;
@@ -293,7 +328,7 @@ static uint8_t rig_param_write(rig_target_t *t, const rig_param_def_t *d, int32_
     if ((v < d->min) || (v > d->max)) {
         return RIG_PARAM_OUT_OF_RANGE;
     }
-    return d->set(t, v);
+    return d->set(t, axis, v);
 }
 
 void rig_target_on_param(rig_target_t *t, const rig_proto_param_t *p)
@@ -306,18 +341,18 @@ void rig_target_on_param(rig_target_t *t, const rig_proto_param_t *p)
     a.axis = p->axis;
     if (d == NULL) {
         a.result = RIG_PARAM_UNKNOWN;
-    } else if ((p->axis >= RIG_TARGET_AXES) ||
+    } else if ((p->axis >= RIG_TARGET_N(t)) ||
                ((d->scope == RIG_PARAM_SCOPE_SH) && (p->axis != 0u))) {
         a.result = RIG_PARAM_BAD_AXIS;
         d = NULL; /* no value: the axis has none */
     } else if (p->op == RIG_PARAM_OP_READ) {
         a.result = RIG_PARAM_OK;
     } else if (p->op == RIG_PARAM_OP_WRITE) {
-        a.result = rig_param_write(t, d, p->value);
+        a.result = rig_param_write(t, d, p->axis, p->value);
     } else {
         a.result = RIG_PARAM_BAD_OP;
     }
-    a.value = (d != NULL) ? d->get(t) : 0; /* the value in effect after the request */
+    a.value = (d != NULL) ? d->get(t, p->axis) : 0; /* the value in effect after the request */
     if (a.result != RIG_PARAM_OK) {
         rig_count(&t->cnt.param_rejects);
     }

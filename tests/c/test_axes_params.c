@@ -37,14 +37,15 @@ static void to_axes(const rig_params_t *p, rig_axes_coeffs_t *c)
     }
 }
 
-/* linear.ini's coefficients with the LVDT seed and the bus bit rate of the
- * shipped multi-axis plants */
-static void linear_axis(unsigned seed, double bitrate, rig_coeffs_t *c)
+/* linear.ini's coefficients with the LVDT seed, the tick rate and the bus
+ * bit rate of the shipped multi-axis plants */
+static void linear_axis(unsigned seed, double rate_hz, double bitrate, rig_coeffs_t *c)
 {
     rig_params_t p;
     char err[RIG_PARAMS_ERR_LEN];
     load(PLANTS "linear.ini", &p);
     p.v[RIG_P_SENSOR_SEED] = (double)seed;
+    p.v[RIG_P_RATE_HZ] = rate_hz;
     p.v[RIG_P_BUS_BITRATE] = bitrate;
     memset(c, 0x5a, sizeof *c);
     if (rig_params_to_coeffs(&p, c, err, sizeof err) != 0) {
@@ -54,7 +55,7 @@ static void linear_axis(unsigned seed, double bitrate, rig_coeffs_t *c)
 
 /* the converted plant against the hand-built one: axes, specimen, sensors */
 static void assert_hand_built(const rig_axes_coeffs_t *c, const rig_specimen_phys_t *spec,
-                              double bitrate)
+                              double rate_hz, double bitrate)
 {
     char err[256];
     unsigned substeps = 0u;
@@ -62,7 +63,7 @@ static void assert_hand_built(const rig_axes_coeffs_t *c, const rig_specimen_phy
     assert_int_equal(c->coupled, 1);
     for (unsigned a = 0u; a < spec->n; ++a) {
         static rig_coeffs_t want;
-        linear_axis(a, bitrate, &want);
+        linear_axis(a, rate_hz, bitrate, &want);
         assert_memory_equal(&c->axis[a], &want, sizeof want);
         assert_int_equal(c->accel[a].lsb, 131); /* 0.002 m/s^2 in Q16.16 */
         assert_int_equal(c->accel[a].origin, 0);
@@ -72,7 +73,7 @@ static void assert_hand_built(const rig_axes_coeffs_t *c, const rig_specimen_phy
     }
     rig_specimen_coeffs_t want;
     memset(&want, 0x5a, sizeof want);
-    if (rig_specimen_to_coeffs(spec, 1000.0, 2u, &want, &substeps, err, sizeof err) != 0) {
+    if (rig_specimen_to_coeffs(spec, rate_hz, 2u, &want, &substeps, err, sizeof err) != 0) {
         fail_msg("%s", err);
     }
     assert_int_equal(substeps, 2u);
@@ -89,7 +90,7 @@ static void test_four_poster_is_the_hand_built_car(void **state)
     load(PLANTS "four-poster.ini", &p);
     to_axes(&p, &c);
     const rig_specimen_phys_t car4 = car();
-    assert_hand_built(&c, &car4, 1e6);
+    assert_hand_built(&c, &car4, 500.0, 1e6); /* four-poster.ini: 500 Hz */
     /* the host's Car.static_tyre_load_n(): 4.34 kN front, 3.76 kN rear */
     for (unsigned a = 0u; a < 4u; ++a) {
         const double f0 = c.spec.f0_q12[a] / 4096.0;
@@ -110,7 +111,7 @@ static void test_two_poster_is_the_hand_built_beam(void **state)
     load(PLANTS "two-poster.ini", &p);
     to_axes(&p, &c);
     const rig_specimen_phys_t b = beam();
-    assert_hand_built(&c, &b, 0.0);
+    assert_hand_built(&c, &b, 1000.0, 0.0);
     assert_int_equal(c.spec.wheel_on, 0);
     assert_int_equal(c.spec.roll_on, 0);
     assert_int_equal(c.warp_max_q16, 0);

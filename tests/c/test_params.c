@@ -325,12 +325,12 @@ static void test_single_axis_programs(void **state)
     /* more than one axis: refused, naming the line of `axes` */
     parse_ok(&p, "rate_hz = 1000\n\naxes = 4\naxis4.controller.kp = 0.001\n");
     assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
-    assert_string_equal(err, "plant.ini:3: axes: 4 axes are parsed, but this build runs one axis "
-                             "(the multi-axis target is not built yet)");
+    assert_string_equal(err, "plant.ini:3: axes: 4 axes are parsed, but a single-axis conversion "
+                             "takes one (rig_params_to_target takes N)");
     parse_ok(&p, "axes = 2\n");
     assert_int_equal(rig_single_axis_coeffs(&p, &a, err, sizeof err), -1);
-    assert_string_equal(err, "plant.ini:1: axes: 2 axes are parsed, but this build runs one axis "
-                             "(the multi-axis target is not built yet)");
+    assert_string_equal(err, "plant.ini:1: axes: 2 axes are parsed, but a single-axis conversion "
+                             "takes one (rig_params_to_target takes N)");
 }
 
 int main(void)

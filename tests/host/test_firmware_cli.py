@@ -139,7 +139,7 @@ def test_axis1_keys_are_the_shared_keys_of_the_one_axis(tmp_path):
     assert "axis" not in p.stderr and "nonexistent-can9" in p.stderr, p.stderr
 
 
-ONE_AXIS = "axes are parsed, but this build runs one axis (the multi-axis target is not built yet)"
+ONE_AXIS = "axes are parsed, but a single-axis conversion takes one (rig_params_to_target takes N)"
 
 
 @pytest.mark.parametrize("prog", ["rigtarget", "rigsim"])
@@ -167,15 +167,20 @@ ONE_AXIS = "axes are parsed, but this build runs one axis (the multi-axis target
 ])
 def test_plant_file_axis_errors(prog, text, message, tmp_path):
     """`axes` and the axisN.<key> lines: one line naming the file, line and key as
-    written, exit 2, from rigsim and rigtarget alike; axes > 1 is refused by the
-    single-axis rigtarget, at the line of `axes`, while rigsim takes the plant and
-    wants one drive column per axis."""
+    written, exit 2, from rigsim and rigtarget alike; a plant of axes > 1 is taken
+    by both: rigtarget then fails only at its CAN channel (exit 1), rigsim wants
+    one drive column per axis."""
     plant = tmp_path / "plant.ini"
     plant.write_text(text)
     if prog == "rigtarget":
         p = run(prog, "--plant", str(plant), "--channel", "nonexistent-can9")
     else:
         p = rigsim(plant)
+    if prog == "rigtarget" and ONE_AXIS in message:
+        # rigtarget runs N axes: the plant is taken, the channel is not there
+        assert p.returncode == 1, p.stderr
+        assert p.stderr.startswith("rigtarget: cannot open CAN channel nonexistent-can9: "), p.stderr
+        return
     assert p.returncode == 2, p.stderr
     assert p.stdout == ""
     if prog == "rigsim" and ONE_AXIS in message:

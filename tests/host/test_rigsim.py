@@ -115,11 +115,11 @@ def quiet_plant(tmp_path, src=FOUR_POSTER):
     return out
 
 
-def drive_axes(x):
-    """A drive file of x, shape (n, axes), at 1 kHz."""
+def drive_axes(x, rate_hz=500.0):
+    """A drive file of x, shape (n, axes), at rate_hz (four-poster.ini's 500 Hz)."""
     k = x.shape[1]
     head = "time_s," + ",".join(f"c{i + 1}_mm" for i in range(k)) + "\n"
-    return head + "".join(f"{i / 1000:.3f}," + ",".join(f"{v:.6f}" for v in row) + "\n"
+    return head + "".join(f"{i / rate_hz:.4f}," + ",".join(f"{v:.6f}" for v in row) + "\n"
                           for i, row in enumerate(x))
 
 
@@ -135,7 +135,9 @@ def test_four_poster_matches_host_car(tmp_path, kind):
     """
     from ilcrig._fourposter import simulate_car
 
-    t = np.arange(8000) / 1000
+    rate_hz = 500.0  # four-poster.ini's (its bus carries the four spindle sensors at 500 Hz)
+    assert f"rate_hz = {rate_hz:.0f}\n" in FOUR_POSTER.read_text()
+    t = np.arange(4000) / rate_hz
     ramp = np.minimum(t, 1.0)
     if kind == "sine":
         x1 = 10 * np.sin(2 * np.pi * 1.5 * t) * ramp
@@ -150,7 +152,7 @@ def test_four_poster_matches_host_car(tmp_path, kind):
                         "accel1_m/s2,accel2_m/s2,accel3_m/s2,accel4_m/s2")
     y = np.loadtxt(lines[1:], delimiter=",")
     pos, acc = y[:, 1:5], y[:, 5:9]
-    host = simulate_car(pos, 1000.0)
+    host = simulate_car(pos, rate_hz)
     fit = 100 * (1 - np.sum((acc - host) ** 2, axis=0) / np.sum(host ** 2, axis=0))
     rel = np.sqrt(np.mean(acc ** 2, axis=0) / np.mean(acc[:, 0] ** 2))
     print(f"{kind}: spindle fits {np.round(fit, 4)} %, rms / driven {np.round(rel, 4)}")

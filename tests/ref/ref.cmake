@@ -43,5 +43,5 @@ target_compile_options(ref_coupled PRIVATE -O2 -Wall -Wextra -Werror)
 target_link_libraries(ref_coupled PRIVATE rig_params)
 set(RIG_REF_COUPLED_SIGNALS ${CMAKE_BINARY_DIR}/ref-signals-coupled)
 add_test(NAME core.ref_coupled
-         COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_COUPLED_SIGNALS}' && '$<TARGET_FILE:ref_coupled>' --signals '${RIG_REF_COUPLED_SIGNALS}' '${CMAKE_SOURCE_DIR}/hil/plants/four-poster.ini' '${CMAKE_SOURCE_DIR}/hil/plants/two-poster.ini'")
+         COMMAND sh -c "'${RIG_VENV_PYTHON}' '${CMAKE_CURRENT_LIST_DIR}/standard_set.py' '${RIG_REF_COUPLED_SIGNALS}' 500 1000 && '$<TARGET_FILE:ref_coupled>' --signals '${RIG_REF_COUPLED_SIGNALS}' '${CMAKE_SOURCE_DIR}/hil/plants/four-poster.ini' '${CMAKE_SOURCE_DIR}/hil/plants/two-poster.ini'")
 set_tests_properties(core.ref_coupled PROPERTIES TIMEOUT 300)

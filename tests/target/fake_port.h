@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "rig_axes_coeffs.h"
 #include "rig_coeffs.h"
 #include "rig_target.h"
 
@@ -38,7 +39,7 @@ static int fake_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     return 0;
 }
 
-static int fake_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
+static int fake_set_rate(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *coeffs)
 {
     fake_port_t *p = ctx;
     rig_params_t q;
@@ -52,18 +53,28 @@ static int fake_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
         rig_params_defaults(&q);
     }
     q.v[RIG_P_RATE_HZ] = (double)rate_hz;
-    return rig_params_to_coeffs(&q, coeffs, err, sizeof err);
+    return rig_params_to_target(&q, coeffs, err, sizeof err);
 }
 
 static const rig_port_vtable_t fake_vtable = { fake_tx, fake_set_rate, NULL };
 
 /* Default plant coefficients through the one start-up conversion. */
-static int fake_default_coeffs(rig_coeffs_t *c)
+static inline int fake_default_coeffs(rig_coeffs_t *c)
 {
     rig_params_t q;
     char err[RIG_PARAMS_ERR_LEN];
     rig_params_defaults(&q);
     return rig_params_to_coeffs(&q, c, err, sizeof err);
+}
+
+/* rig_target_init of a single-axis rig (its coefficients as one axis). */
+static inline rig_target_result_t fake_init_one(rig_target_t *t, const rig_target_config_t *cfg,
+                                                const rig_coeffs_t *c, const rig_port_t *port,
+                                                uint32_t now_us)
+{
+    static rig_axes_coeffs_t ac;
+    rig_axes_coeffs_single(&ac, c);
+    return rig_target_init(t, cfg, &ac, port, now_us);
 }
 
 #endif /* FAKE_PORT_H */

@@ -21,18 +21,18 @@ static int g_ready;
 
 static void check(const rig_target_t *t)
 {
-    int32_t half_plant = t->coeffs.act.half_stroke_q16; /* the end stops */
-    int32_t half_soft = t->coeffs.limits.half_stroke_mm_q16;
+    int32_t half_plant = t->ac.axis[0].act.half_stroke_q16; /* the end stops */
+    int32_t half_soft = t->ac.axis[0].limits.half_stroke_mm_q16;
     if ((unsigned)t->state > (unsigned)RIG_STATE_FAULT)
         abort();
-    if (t->out.valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 ||
-        t->out.valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
+    const rig_loop_out_t *o = &t->out.axis[0];
+    if (o->valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 || o->valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
         abort();
-    if (t->out.true_pos_mm_q16 > half_plant + 65536 || t->out.true_pos_mm_q16 < -half_plant - 65536)
+    if (o->true_pos_mm_q16 > half_plant + 65536 || o->true_pos_mm_q16 < -half_plant - 65536)
         abort();
-    if (t->ref_q16 > half_soft || t->ref_q16 < -half_soft)
+    if (t->ax[0].ref_q16 > half_soft || t->ax[0].ref_q16 < -half_soft)
         abort();
-    if (t->count > RIG_TARGET_BUFFER_SAMPLES)
+    if (t->ax[0].count > RIG_TARGET_BUFFER_SAMPLES)
         abort();
     if (t->ramping && !(t->state == RIG_STATE_FAULT || t->state == RIG_STATE_DONE))
         abort();
@@ -54,7 +54,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     g_port.n = 0u;
     g_port.set_rate_ok = 1;
     cfg.free_run = (size > 0u) && (data[0] & 1u);
-    if (rig_target_init(&g_t, &cfg, &g_coeffs, &port, now) != RIG_TARGET_OK)
+    if (fake_init_one(&g_t, &cfg, &g_coeffs, &port, now) != RIG_TARGET_OK)
         abort();
     while (i < size) {
         uint8_t b = data[i++];

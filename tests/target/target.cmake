@@ -24,6 +24,11 @@ rig_target_cmocka(test_ramp)
 rig_target_cmocka(test_warp)
 rig_target_cmocka(test_target)
 target_link_libraries(test_target PRIVATE rig_params)
+# The target of N coupled axes on the shipped four- and two-poster plants.
+rig_target_cmocka(test_target_axes)
+target_link_libraries(test_target_axes PRIVATE rig_params)
+target_include_directories(test_target_axes PRIVATE ${TT_DIR})
+target_compile_definitions(test_target_axes PRIVATE ILCRIG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # Golden hashes of every frame the single-axis target sends in scripted
 # sessions on linear.ini and default.ini (`test_target_golden --print` records them).
 rig_target_cmocka(test_target_golden)

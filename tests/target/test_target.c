@@ -35,7 +35,7 @@ static int setup(void **state)
     port.vt = &fake_vtable;
     port.ctx = &f->port;
     f->now = 1000u;
-    assert_int_equal(rig_target_init(&f->t, &cfg, &f->coeffs, &port, f->now), RIG_TARGET_OK);
+    assert_int_equal(fake_init_one(&f->t, &cfg, &f->coeffs, &port, f->now), RIG_TARGET_OK);
     *state = f;
     return 0;
 }
@@ -255,27 +255,27 @@ static void start_running(fx_t *f, uint32_t preload_frames, uint32_t n)
  * its velocity and acceleration stay within the software limits. */
 static void check_ramp(fx_t *f)
 {
-    int64_t vmax = f->t.coeffs.limits.step_max_mm_q16 + 1;
-    int64_t amax = f->t.coeffs.limits.dstep_max_mm_q16 + 2;
-    int32_t prev = f->t.ref_q16;
-    int64_t prev_step = (int64_t)f->t.ref_q16 - f->t.prev_ref_q16;
+    int64_t vmax = f->t.ac.axis[0].limits.step_max_mm_q16 + 1;
+    int64_t amax = f->t.ac.axis[0].limits.dstep_max_mm_q16 + 2;
+    int32_t prev = f->t.ax[0].ref_q16;
+    int64_t prev_step = (int64_t)f->t.ax[0].ref_q16 - f->t.ax[0].prev_ref_q16;
     uint32_t k;
     assert_true(f->t.ramping);
     for (k = 0u; k < 100000u && f->t.ramping; ++k) {
         int64_t step;
         f->now += 1000u;
         rig_target_tick(&f->t, f->now, 0u);
-        step = (int64_t)f->t.ref_q16 - prev;
+        step = (int64_t)f->t.ax[0].ref_q16 - prev;
         assert_true(step <= vmax && step >= -vmax);
         assert_true(step - prev_step <= amax && step - prev_step >= -amax);
-        assert_true(f->t.out.valve_cmd_q30 <= RIG_HARD_VALVE_CMD_Q30);
-        assert_true(f->t.out.valve_cmd_q30 >= -RIG_HARD_VALVE_CMD_Q30);
+        assert_true(f->t.out.axis[0].valve_cmd_q30 <= RIG_HARD_VALVE_CMD_Q30);
+        assert_true(f->t.out.axis[0].valve_cmd_q30 >= -RIG_HARD_VALVE_CMD_Q30);
         prev_step = step;
-        prev = f->t.ref_q16;
+        prev = f->t.ax[0].ref_q16;
     }
     assert_false(f->t.ramping);
     assert_false(rig_target_tick_due(&f->t));
-    assert_int_equal((int64_t)f->t.ref_q16 - f->t.prev_ref_q16, 0);
+    assert_int_equal((int64_t)f->t.ax[0].ref_q16 - f->t.ax[0].prev_ref_q16, 0);
 }
 
 static void test_underrun_ramps_to_fault(void **state)
@@ -395,7 +395,7 @@ static void test_abort(void **state)
 static void test_stroke_limit_clamped(void **state)
 {
     fx_t *f = *state;
-    int32_t half = f->t.coeffs.limits.half_stroke_mm_q16;
+    int32_t half = f->t.ac.axis[0].limits.half_stroke_mm_q16;
     uint32_t k;
     assert_int_equal(cmd(f, RIG_CMD_ARM, 0u), RIG_TARGET_OK);
     /* ramp slowly (0.05 mm/tick) toward the end of the stroke and beyond */
@@ -404,8 +404,8 @@ static void test_stroke_limit_clamped(void **state)
                                half - MM(20) + (int32_t)(2u * k + 1u) * (MM(1) / 20)),
                          RIG_TARGET_OK);
     }
-    f->t.ref_q16 = half - MM(20); /* as if the drive had got there */
-    f->t.prev_ref_q16 = f->t.ref_q16;
+    f->t.ax[0].ref_q16 = half - MM(20); /* as if the drive had got there */
+    f->t.ax[0].prev_ref_q16 = f->t.ax[0].ref_q16;
     assert_int_equal(cmd(f, RIG_CMD_START, 2048u), RIG_TARGET_OK);
     for (k = 0u; k < 2048u && rig_target_state(&f->t) == RIG_STATE_RUNNING; ++k) {
         f->now += 1000u;
@@ -414,15 +414,15 @@ static void test_stroke_limit_clamped(void **state)
     assert_int_equal(rig_target_state(&f->t), RIG_STATE_FAULT);
     assert_true(f->t.faults & RIG_FAULT_STROKE_LIMIT);
     assert_int_equal(f->t.cnt.clamps, 1u);
-    assert_true(f->t.ref_q16 <= half);
+    assert_true(f->t.ax[0].ref_q16 <= half);
     check_ramp(f);
-    assert_true(f->t.ref_q16 <= half);
+    assert_true(f->t.ax[0].ref_q16 <= half);
 }
 
 static void test_velocity_limit_clamped(void **state)
 {
     fx_t *f = *state;
-    int32_t step_max = f->t.coeffs.limits.step_max_mm_q16;
+    int32_t step_max = f->t.ac.axis[0].limits.step_max_mm_q16;
     assert_int_equal(cmd(f, RIG_CMD_ARM, 0u), RIG_TARGET_OK);
     assert_int_equal(drive(f, 0, MM(50)), RIG_TARGET_OK); /* a 50 mm jump */
     assert_int_equal(drive(f, MM(50), MM(50)), RIG_TARGET_OK);
@@ -434,7 +434,7 @@ static void test_velocity_limit_clamped(void **state)
     assert_int_equal(rig_target_state(&f->t), RIG_STATE_FAULT);
     assert_true(f->t.faults & RIG_FAULT_VELOCITY_LIMIT);
     assert_int_equal(f->t.cnt.clamps, 1u);
-    assert_true(f->t.ref_q16 <= step_max);
+    assert_true(f->t.ax[0].ref_q16 <= step_max);
     check_ramp(f);
 }
 
@@ -471,7 +471,7 @@ static void test_malformed_frames(void **state)
     uint32_t free_before;
     start_running(f, 200u, 10000u);
     run_ticks(f, 10u);
-    ref = f->t.ref_q16;
+    ref = f->t.ax[0].ref_q16;
     free_before = rig_target_free(&f->t);
 
     /* bad CRC */
@@ -520,7 +520,7 @@ static void test_malformed_frames(void **state)
     assert_int_equal(f->t.cnt.unknown_ids, 5u);
 
     /* nothing moved, nothing changed state */
-    assert_int_equal(f->t.ref_q16, ref);
+    assert_int_equal(f->t.ax[0].ref_q16, ref);
     assert_int_equal(rig_target_free(&f->t), free_before);
     assert_int_equal(rig_target_state(&f->t), RIG_STATE_RUNNING);
     assert_int_equal(f->t.faults, 0u);
@@ -554,7 +554,7 @@ static void test_parameters(void **state)
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_KP, 3000000);
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(ack_value_of(a), 3000000);
-    assert_int_equal(f->t.coeffs.gains.kp_n, 3000000);
+    assert_int_equal(f->t.ac.axis[0].gains.kp_n, 3000000);
 
     a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_HARD_STROKE, 0);
     assert_int_equal(ack_value_of(a), RIG_HARD_STROKE_MM * 1000);
@@ -580,13 +580,13 @@ static void test_parameters(void **state)
     assert_int_equal(a.result, RIG_PARAM_BAD_OP);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_HEARTBEAT_TIMEOUT, 2000);
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_int_equal(f->t.coeffs.heartbeat_timeout_ms, 2000u);
+    assert_int_equal(f->t.ac.axis[0].heartbeat_timeout_ms, 2000u);
 
     /* rate: IDLE only, through the port's conversion */
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 2000);
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_int_equal(f->t.coeffs.rate_hz, 2000u);
-    assert_int_equal(f->t.coeffs.gains.kp_n, 3000000); /* run-time gains kept */
+    assert_int_equal(f->t.ac.axis[0].rate_hz, 2000u);
+    assert_int_equal(f->t.ac.axis[0].gains.kp_n, 3000000); /* run-time gains kept */
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 100);
     assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
 
@@ -594,7 +594,7 @@ static void test_parameters(void **state)
     start_running(f, 10u, 1000u);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_KP, 1000000);
     assert_int_equal(a.result, RIG_PARAM_BUSY);
-    assert_int_equal(f->t.coeffs.gains.kp_n, 3000000);
+    assert_int_equal(f->t.ac.axis[0].gains.kp_n, 3000000);
     assert_true(f->t.cnt.param_rejects >= 8u);
 }
 
@@ -620,7 +620,7 @@ static void test_parameter_writes_only_idle_or_armed(void **state)
     assert_int_equal(a.kp, 3100000);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_HEARTBEAT_TIMEOUT, 500);
     assert_int_equal(a.result, RIG_PARAM_BUSY);
-    assert_int_equal(f->t.coeffs.heartbeat_timeout_ms, 100u);
+    assert_int_equal(f->t.ac.axis[0].heartbeat_timeout_ms, 100u);
     a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_KP, 0);
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(a.kp, 3100000);
@@ -642,7 +642,7 @@ static void test_parameter_writes_only_idle_or_armed(void **state)
     assert_int_equal(a.limit_stroke, 250000);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1);
     assert_int_equal(a.result, RIG_PARAM_BUSY);
-    assert_false(f->t.stream_valve);
+    assert_false(f->t.ax[0].stream_valve);
     a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_LIMIT_STROKE, 0);
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(a.limit_stroke, 250000);
@@ -651,7 +651,7 @@ static void test_parameter_writes_only_idle_or_armed(void **state)
     assert_int_equal(cmd(f, RIG_CMD_RESET, 0u), RIG_TARGET_OK);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1);
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_true(f->t.stream_valve);
+    assert_true(f->t.ax[0].stream_valve);
 }
 
 /* Re-initialises the fixture's target with the plant-file text `plant`. */
@@ -666,7 +666,7 @@ static void reinit_with_plant(fx_t *f, const char *plant)
     assert_int_equal(rig_params_parse(&q, plant, err, sizeof err), 0);
     assert_int_equal(rig_params_to_coeffs(&q, &f->coeffs, err, sizeof err), 0);
     f->port.plant = &q;
-    assert_int_equal(rig_target_init(&f->t, &cfg, &f->coeffs, &port, f->now), RIG_TARGET_OK);
+    assert_int_equal(fake_init_one(&f->t, &cfg, &f->coeffs, &port, f->now), RIG_TARGET_OK);
 }
 
 /* A parameter write may set a software limit to any value up to the one the
@@ -687,14 +687,14 @@ static void test_limit_writes_never_above_the_plant_file(void **state)
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_ACCELERATION, 2000000); /* < hard 1e8 */
     assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
     assert_int_equal(a.limit_acceleration, 1000000);
-    assert_int_equal(f->t.coeffs.limits.stroke_mm_q16, MM(100));
-    assert_int_equal(f->t.coeffs.limits.velocity_mm_s_q16, MM(1000));
-    assert_int_equal(f->t.coeffs.limits.accel_mm_s2, 1000000);
+    assert_int_equal(f->t.ac.axis[0].limits.stroke_mm_q16, MM(100));
+    assert_int_equal(f->t.ac.axis[0].limits.velocity_mm_s_q16, MM(1000));
+    assert_int_equal(f->t.ac.axis[0].limits.accel_mm_s2, 1000000);
 
     /* lower, then back up to the plant file's value: fine; one um above: refused */
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_STROKE, 50000);
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_int_equal(f->t.coeffs.limits.half_stroke_mm_q16, MM(25));
+    assert_int_equal(f->t.ac.axis[0].limits.half_stroke_mm_q16, MM(25));
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_STROKE, 100000);
     assert_int_equal(a.result, RIG_PARAM_OK);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_STROKE, 100001);
@@ -773,17 +773,17 @@ static void test_rate_and_streams_within_the_bus(void **state)
     reinit_with_plant(f, "target.bus_bitrate = 500000\nvalve.rated_flow_l_min = 63\n"
                          "actuator.bore_mm = 40\nactuator.rod_mm = 32\n"
                          "load_cell.capacity_kn = 25\n");
-    assert_int_equal(f->t.coeffs.bus_bitrate, 500000u);
+    assert_int_equal(f->t.ac.axis[0].bus_bitrate, 500000u);
     const uint32_t rejects = f->t.cnt.param_rejects;
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 2100);
     assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
-    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    assert_int_equal(f->t.ac.axis[0].rate_hz, 1000u);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 2000);
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_int_equal(f->t.coeffs.bus_bitrate, 500000u); /* the port's conversion keeps it */
+    assert_int_equal(f->t.ac.axis[0].bus_bitrate, 500000u); /* the port's conversion keeps it */
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1); /* 85.0 % */
     assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
-    assert_false(f->t.stream_valve);
+    assert_false(f->t.ax[0].stream_valve);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 1000);
     assert_int_equal(a.result, RIG_PARAM_OK);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 1); /* 44.5 % */
@@ -792,7 +792,7 @@ static void test_rate_and_streams_within_the_bus(void **state)
     assert_int_equal(a.result, RIG_PARAM_OK);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_RATE_HZ, 1100); /* with both: 63.4 % */
     assert_int_equal(a.result, RIG_PARAM_OUT_OF_RANGE);
-    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    assert_int_equal(f->t.ac.axis[0].rate_hz, 1000u);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_STREAM_VALVE, 0); /* off is always taken */
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(f->t.cnt.param_rejects, rejects + 3u);
@@ -805,7 +805,7 @@ static void test_rate_and_streams_within_the_bus(void **state)
     c.bus_bitrate = 500000u;
     rig_target_config_t cfg = { 1u, false };
     rig_port_t port = { &fake_vtable, &f->port };
-    assert_int_equal(rig_target_init(&f->t, &cfg, &c, &port, f->now), RIG_TARGET_E_ARG);
+    assert_int_equal(fake_init_one(&f->t, &cfg, &c, &port, f->now), RIG_TARGET_E_ARG);
 }
 
 /* STREAM_FORCE: refused without a load cell; with one, every response frame
@@ -835,7 +835,7 @@ static void test_force_stream(void **state)
         uint32_t before = f->port.n;
         f->now += 1000u;
         rig_target_tick(&f->t, f->now, false);
-        force[k % 2u] = f->t.out.force_n_q8;
+        force[k % 2u] = f->t.out.axis[0].force_n_q8;
         if (f->port.n == before) {
             continue;
         }
@@ -945,7 +945,7 @@ static void test_protocol_3_on_one_axis(void **state)
     fx_t *f = *state;
     struct rig_can_rig_param_ack_t a;
     struct rig_can_rig_status_t st;
-    const int64_t kp = f->t.coeffs.gains.kp_n;
+    const int64_t kp = f->t.ac.axis[0].gains.kp_n;
     uint32_t k;
     a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_AXES, 0);
     assert_int_equal(a.result, RIG_PARAM_OK);
@@ -963,11 +963,11 @@ static void test_protocol_3_on_one_axis(void **state)
         assert_int_equal(a.result, RIG_PARAM_BAD_AXIS);
         assert_int_equal(f->t.cnt.param_rejects, rejects + 3u);
     }
-    assert_int_equal(f->t.coeffs.gains.kp_n, kp);
-    assert_int_equal(f->t.coeffs.rate_hz, 1000u);
+    assert_int_equal(f->t.ac.axis[0].gains.kp_n, kp);
+    assert_int_equal(f->t.ac.axis[0].rate_hz, 1000u);
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_KP, 1000000); /* axis 1 is AXIS 0 */
     assert_int_equal(a.result, RIG_PARAM_OK);
-    assert_int_equal(f->t.coeffs.gains.kp_n, 1000000);
+    assert_int_equal(f->t.ac.axis[0].gains.kp_n, 1000000);
     for (k = 0u; k <= 1000000u; k += 250000u) {
         a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, (int32_t)k);
         assert_int_equal(a.result, RIG_PARAM_UNSUPPORTED);

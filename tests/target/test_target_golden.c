@@ -17,6 +17,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "rig_axes_coeffs.h"
 #include "rig_coeffs.h"
 #include "rig_params.h"
 #include "rig_proto.h"
@@ -37,7 +38,7 @@ static const golden_case_t golden[] = {
 
 typedef struct sess {
     rig_target_t t;
-    rig_coeffs_t coeffs;
+    rig_axes_coeffs_t coeffs;
     rig_params_t params;
     uint64_t hash;
     uint32_t frames;
@@ -69,13 +70,13 @@ static int hash_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     return 0;
 }
 
-static int hash_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
+static int hash_set_rate(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *coeffs)
 {
     sess_t *s = ctx;
     rig_params_t q = s->params;
     char err[RIG_PARAMS_ERR_LEN];
     q.v[RIG_P_RATE_HZ] = (double)rate_hz;
-    return rig_params_to_coeffs(&q, coeffs, err, sizeof err);
+    return rig_params_to_target(&q, coeffs, err, sizeof err);
 }
 
 static const rig_port_vtable_t hash_vtable = { hash_tx, hash_set_rate, NULL };
@@ -89,7 +90,7 @@ static void open_session(sess_t *s, const char *plant, bool free_run)
     s->hash = 0xcbf29ce484222325ull;
     (void)snprintf(path, sizeof path, "%s/%s", ILCRIG_SOURCE_DIR, plant);
     assert_int_equal(rig_params_load(&s->params, path, err, sizeof err), 0);
-    assert_int_equal(rig_params_to_coeffs(&s->params, &s->coeffs, err, sizeof err), 0);
+    assert_int_equal(rig_params_to_target(&s->params, &s->coeffs, err, sizeof err), 0);
     s->now = 1000u;
     assert_int_equal(rig_target_init(&s->t, &cfg, &s->coeffs, &port, s->now), RIG_TARGET_OK);
 }
@@ -229,7 +230,7 @@ static void run_session(sess_t *s, const char *name)
         /* the valve's or the load cell's stream beside the response */
         const bool force = name[0] == 'f';
         param(s, RIG_PARAM_OP_WRITE, force ? RIG_PARAM_STREAM_FORCE : RIG_PARAM_STREAM_VALVE, 1);
-        assert_true(force ? s->t.stream_force : s->t.stream_valve);
+        assert_true(force ? s->t.stream_force : s->t.ax[0].stream_valve);
         cmd(s, RIG_CMD_ARM, 0u);
         preload(s, 500u, 3);
         cmd(s, RIG_CMD_START, 1000u);

@@ -4,7 +4,9 @@
 #include <math.h>
 #include <string.h>
 
+#include "rig_busload.h"
 #include "rig_coeffs.h"
+#include "rig_single_axis.h"
 #include "rig_specimen_coeffs.h"
 
 /* A corner's key as it is to be written and its line: axisN.<key> where the
@@ -295,5 +297,31 @@ int rig_params_to_axes(const rig_params_t *p, rig_axes_coeffs_t *c, char *err, s
         return rig_params_fail(err, errlen, "%s: the axes' coefficients do not fit together",
                                src_of(p));
     }
+    {
+        /* every axis's drive and response stream (rig_params_to_coeffs checks one's) */
+        const rig_busload_cfg_t bl = { c->axis[0].rate_hz, (uint8_t)n, 0u, 0u, 0u };
+        if (!rig_busload_fits(&bl, c->axis[0].bus_bitrate)) {
+            return rig_params_fail(
+                err, errlen,
+                "%s:%u: %s: the worst-case bus load of %u axes at %lu Hz, %llu bit/s, is above "
+                "%d %% of %lu bit/s (can_dbc/PROTOCOL.md, Bus load)",
+                src_of(p), p->line[RIG_P_BUS_BITRATE], rig_param_table[RIG_P_BUS_BITRATE].key, n,
+                (unsigned long)c->axis[0].rate_hz, (unsigned long long)rig_busload_bits_per_s(&bl),
+                RIG_BUSLOAD_MAX_PERCENT, (unsigned long)c->axis[0].bus_bitrate);
+        }
+    }
+    return 0;
+}
+
+int rig_params_to_target(const rig_params_t *p, rig_axes_coeffs_t *c, char *err, size_t errlen)
+{
+    rig_coeffs_t one;
+    if (p->v[RIG_P_AXES] > 1.0) {
+        return rig_params_to_axes(p, c, err, errlen);
+    }
+    if (rig_single_axis_coeffs(p, &one, err, errlen) != 0) {
+        return -1;
+    }
+    rig_axes_coeffs_single(c, &one);
     return 0;
 }

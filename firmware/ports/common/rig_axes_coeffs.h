@@ -19,8 +19,9 @@
  * specimen.accel_seed + N - 1. The warp limit: limits.warp_mm and each
  * axis's limits.warp_weight.
  *
- * The target's bus load of N axes is not checked here yet (rig_params_to_coeffs
- * checks one axis's).
+ * The worst-case bus load of the N axes' drive and response streams is
+ * checked against target.bus_bitrate (rig_busload.h), as rig_params_to_coeffs
+ * checks one axis's.
  */
 #ifndef RIG_AXES_COEFFS_H
 #define RIG_AXES_COEFFS_H
@@ -42,5 +43,11 @@ int rig_params_check_coupled(const rig_params_t *p, char *err, size_t errlen);
 /* The N-axis coefficients. 0, or -1 with a message as above (or as
  * rig_params_to_coeffs's for an axis's own keys). */
 int rig_params_to_axes(const rig_params_t *p, rig_axes_coeffs_t *c, char *err, size_t errlen);
+
+/* A target's coefficients from any plant file: one axis through
+ * rig_single_axis_coeffs (its messages, bit for bit today's coefficients),
+ * wrapped as one uncoupled axis (rig_axes_coeffs_single); `axes` > 1 through
+ * rig_params_to_axes. 0, or -1 with the message. */
+int rig_params_to_target(const rig_params_t *p, rig_axes_coeffs_t *c, char *err, size_t errlen);
 
 #endif /* RIG_AXES_COEFFS_H */

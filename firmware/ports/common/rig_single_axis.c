@@ -8,8 +8,8 @@ int rig_single_axis_coeffs(const rig_params_t *p, rig_coeffs_t *c, char *err, si
     const double axes = p->v[RIG_P_AXES];
     if (axes > 1.0) {
         return rig_params_fail(err, errlen,
-                               "%s:%u: %s: %g axes are parsed, but this build runs one axis (the "
-                               "multi-axis target is not built yet)",
+                               "%s:%u: %s: %g axes are parsed, but a single-axis conversion "
+                               "takes one (rig_params_to_target takes N)",
                                p->source != NULL ? p->source : "plant", p->line[RIG_P_AXES],
                                rig_param_table[RIG_P_AXES].key, axes);
     }

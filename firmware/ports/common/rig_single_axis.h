@@ -1,9 +1,10 @@
-/* rig_single_axis.h - the plant file of a single-axis program (rigsim,
- * rigtarget and the board through rigsim --dump-coefficients) converted to its
- * coefficients: axis 1's view of the parameters (rig_params_axis_view, so
- * axis1.<key> overrides apply) through the one start-up conversion
- * (rig_params_to_coeffs). A plant file with `axes` > 1 is refused: these
- * programs run one axis until the multi-axis target exists (issue 18).
+/* rig_single_axis.h - the plant file of one axis (rigsim's single-axis paths,
+ * rigtarget through rig_params_to_target, and the board through rigsim
+ * --dump-coefficients) converted to its coefficients: axis 1's view of the
+ * parameters (rig_params_axis_view, so axis1.<key> overrides apply) through
+ * the one start-up conversion (rig_params_to_coeffs). A plant file with
+ * `axes` > 1 is refused here: rig_params_to_target (rig_axes_coeffs.h) takes
+ * it to rig_params_to_axes.
  */
 #ifndef RIG_SINGLE_AXIS_H
 #define RIG_SINGLE_AXIS_H

@@ -1,6 +1,8 @@
 /* rigtarget.c - the Linux HIL target: the portable core (rig_target) on
  * SocketCAN, with real-time (clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC)
- * or free-run timing. Control logic lives in firmware/core only.
+ * or free-run timing. Control logic lives in firmware/core only. A plant file
+ * of `axes` = N > 1 (the four- and two-poster) runs N coupled axes, each with
+ * its own streams (can_dbc/PROTOCOL.md, "Node and axis ids").
  *
  *   rigtarget --channel CH [--node N] [--plant FILE] [--rate HZ]
  *             [--free-run | [--rt-priority N] [--cpu N]]
@@ -16,8 +18,7 @@
  *
  * Exit: 0 after SIGINT/SIGTERM (safe ramp done) and after --help; 2 on usage
  * or plant-file errors (one line naming the option or the file, line and
- * key; a plant file of `axes` > 1 too: this target runs one axis, with its
- * axis1.<key> values, rig_single_axis.h); 1 when the CAN channel cannot be opened, or on a bus read error other
+ * key); 1 when the CAN channel cannot be opened, or on a bus read error other
  * than EAGAIN/EINTR (the target first ramps to a hold, as on SIGTERM).
  */
 #include <errno.h>
@@ -31,9 +32,9 @@
 
 #include "rig_busload.h"
 #include "rig_cli.h"
+#include "rig_axes_coeffs.h"
 #include "rig_coeffs.h"
 #include "rig_rt.h"
-#include "rig_single_axis.h"
 #include "rig_socketcan.h"
 #include "rig_target.h"
 
@@ -121,14 +122,14 @@ static int port_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     }
 }
 
-static int port_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
+static int port_set_rate(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *coeffs)
 {
     linux_port_t *p = ctx;
     rig_params_t q = p->params;
     char err[RIG_PARAMS_ERR_LEN];
     q.v[RIG_P_RATE_HZ] = (double)rate_hz;
     if ((rig_params_check(RIG_P_RATE_HZ, q.v[RIG_P_RATE_HZ], err, sizeof err) != 0) ||
-        (rig_single_axis_coeffs(&q, coeffs, err, sizeof err) != 0)) {
+        (rig_params_to_target(&q, coeffs, err, sizeof err) != 0)) {
         fprintf(stderr, "rigtarget: RATE_HZ %lu refused: %s\n", (unsigned long)rate_hz, err);
         return -1;
     }
@@ -236,7 +237,7 @@ int main(int argc, char **argv)
     int opt;
     const char *arg;
     char err[RIG_PARAMS_ERR_LEN];
-    rig_coeffs_t coeffs;
+    static rig_axes_coeffs_t coeffs; /* static: four axes' coefficients */
     rig_target_config_t cfg;
     rig_port_t rport;
     struct sigaction sa;
@@ -331,7 +332,7 @@ int main(int argc, char **argv)
     if (rate != 0) {
         port.params.v[RIG_P_RATE_HZ] = (double)rate;
     }
-    if (rig_single_axis_coeffs(&port.params, &coeffs, err, sizeof err) != 0) {
+    if (rig_params_to_target(&port.params, &coeffs, err, sizeof err) != 0) {
         fprintf(stderr, "rigtarget: %s\n", err);
         return 2;
     }
@@ -366,19 +367,31 @@ int main(int argc, char **argv)
         rig_rt_setup("rigtarget", (int)rt_priority, (int)cpu, &rt);
     }
     {
-        const rig_busload_cfg_t bl = { coeffs.rate_hz, 1u, 0u, 0u, 0u };
+        const rig_busload_cfg_t bl = { coeffs.axis[0].rate_hz, coeffs.n, 0u, 0u, 0u };
         busload = rig_busload_permille(rig_busload_bits_per_s(&bl),
-                                       coeffs.bus_bitrate ? coeffs.bus_bitrate
-                                                          : RIG_BUSLOAD_NOMINAL_BITRATE);
+                                       coeffs.axis[0].bus_bitrate ? coeffs.axis[0].bus_bitrate
+                                                                  : RIG_BUSLOAD_NOMINAL_BITRATE);
     }
-    printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s idle=%s "
-           "buffer=%u ids=0x%03lx..0x%03lx busload=%lu.%lu%%\n",
-           channel, node, (unsigned long)coeffs.rate_hz, free_run ? "free-run" : "real-time",
-           rt.priority > 0 ? "fifo:" : "normal:", rt.priority, rt.locked ? "locked" : "pageable",
-           rt.awake ? "shallow" : "any", (unsigned)RIG_TARGET_BUFFER_SAMPLES,
-           (unsigned long)rig_proto_id(RIG_MSG_COMMAND, (uint8_t)node),
-           (unsigned long)rig_proto_id(RIG_MSG_FORCE, (uint8_t)node),
-           (unsigned long)(busload / 10u), (unsigned long)(busload % 10u));
+    {
+        /* axes=N and axis N's last stream id with 2 axes or more; one axis: as protocol 2 */
+        char axes[16] = "";
+        const uint32_t last_id =
+            (coeffs.n > 1u)
+                ? rig_proto_id_axis(RIG_MSG_ACCEL, (uint8_t)(coeffs.n - 1u), (uint8_t)node)
+                : rig_proto_id(RIG_MSG_FORCE, (uint8_t)node);
+        if (coeffs.n > 1u) {
+            (void)snprintf(axes, sizeof axes, "axes=%u ", (unsigned)coeffs.n);
+        }
+        printf("rigtarget: ready channel=%s node=%ld rate=%lu mode=%s sched=%s%d mem=%s idle=%s "
+               "buffer=%u %sids=0x%03lx..0x%03lx busload=%lu.%lu%%\n",
+               channel, node, (unsigned long)coeffs.axis[0].rate_hz,
+               free_run ? "free-run" : "real-time",
+               rt.priority > 0 ? "fifo:" : "normal:", rt.priority,
+               rt.locked ? "locked" : "pageable", rt.awake ? "shallow" : "any",
+               (unsigned)RIG_TARGET_BUFFER_SAMPLES, axes,
+               (unsigned long)rig_proto_id(RIG_MSG_COMMAND, (uint8_t)node), (unsigned long)last_id,
+               (unsigned long)(busload / 10u), (unsigned long)(busload % 10u));
+    }
     fflush(stdout);
 
     {

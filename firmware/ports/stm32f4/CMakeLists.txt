@@ -36,6 +36,13 @@ target_include_directories(rig_core_arm PUBLIC ${RIG_FIRMWARE_DIR}/core
 target_compile_definitions(rig_core_arm PUBLIC RIG_CONFIG_HEADER="board_cfg.h"
                            RIG_TARGET_BUFFER_SAMPLES=${BOARD_DRIVE_SAMPLES}u)
 target_compile_options(rig_core_arm PRIVATE ${BOARD_CFLAGS})
+# The frame and parameter code runs once per frame, not per tick: built for
+# size (-Os after -O2 wins), so that the 32 KiB image keeps room; the tick's
+# code (loop, plant, PID, ramp) stays -O2.
+set_source_files_properties(${RIG_FIRMWARE_DIR}/generated/rig_can.c
+                            ${RIG_FIRMWARE_DIR}/core/rig_proto.c
+                            ${RIG_FIRMWARE_DIR}/core/rig_target_param.c
+                            PROPERTIES COMPILE_OPTIONS -Os)
 
 function(board_image name)
   add_executable(${name} ${ARGN} ${BOARD_DIR}/startup_stm32f4.c ${BOARD_DIR}/board_time.c)

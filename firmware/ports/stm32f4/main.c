@@ -49,7 +49,8 @@ typedef struct board_port {
 } board_port_t;
 
 static board_port_t g_port;
-static rig_target_t g_target; /* the drive ring buffer is inside: static, not on the stack */
+static rig_target_t g_target;      /* the drive ring buffer is inside: static, not on the stack */
+static rig_axes_coeffs_t g_coeffs; /* rig_board_coeffs_default as one axis */
 
 static int port_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
 {
@@ -57,13 +58,13 @@ static int port_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     return bxcan_send(&p->can, id, data, len);
 }
 
-static int port_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
+static int port_set_rate(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *ac)
 {
     size_t k;
     (void)ctx;
     for (k = 0u; k < sizeof rig_board_rates / sizeof rig_board_rates[0]; ++k) {
         if (rig_board_rates[k]->rate_hz == rate_hz) {
-            *coeffs = *rig_board_rates[k];
+            ac->axis[0] = *rig_board_rates[k]; /* one axis (board_cfg.h) */
             return 0;
         }
     }
@@ -131,8 +132,8 @@ int main(void)
 
     rport.vt = &board_vtable;
     rport.ctx = &g_port;
-    if (rig_target_init(&g_target, &cfg, &rig_board_coeffs_default, &rport, board_now_us()) !=
-        RIG_TARGET_OK) {
+    rig_axes_coeffs_single(&g_coeffs, &rig_board_coeffs_default);
+    if (rig_target_init(&g_target, &cfg, &g_coeffs, &rport, board_now_us()) != RIG_TARGET_OK) {
         board_panic();
     }
     board_tick_start(rig_target_rate_hz(&g_target));

@@ -30,6 +30,7 @@
 #define HARNESS_N    (RIG_BOARD_DRIVE_N / 2u - 2u) /* samples played: before the step */
 
 static rig_target_t g_target;
+static rig_axes_coeffs_t g_coeffs;
 static uint32_t g_frames_sent;
 static volatile uint32_t g_ticks;
 
@@ -49,11 +50,11 @@ static int port_tx(void *ctx, uint32_t id, const uint8_t *data, uint8_t len)
     return 0;
 }
 
-static int port_set_rate(void *ctx, uint32_t rate_hz, rig_coeffs_t *coeffs)
+static int port_set_rate(void *ctx, uint32_t rate_hz, rig_axes_coeffs_t *ac)
 {
     (void)ctx;
     (void)rate_hz;
-    (void)coeffs;
+    (void)ac;
     return -1;
 }
 
@@ -132,8 +133,8 @@ int main(void)
     board_time_init();
     rport.vt = &harness_vtable;
     rport.ctx = NULL;
-    if (rig_target_init(&g_target, &cfg, &rig_board_coeffs_default, &rport, board_now_us()) !=
-        RIG_TARGET_OK) {
+    rig_axes_coeffs_single(&g_coeffs, &rig_board_coeffs_default);
+    if (rig_target_init(&g_target, &cfg, &g_coeffs, &rport, board_now_us()) != RIG_TARGET_OK) {
         board_panic();
     }
     host_heartbeat(&hb_ctr);
