@@ -45,3 +45,21 @@ def virtual_rig():
     """(callable, name): build/rigsim on the linear plant."""
     require_rigsim()
     return rigsim, "build/rigsim --plant hil/plants/linear.ini"
+
+
+@pytest.fixture
+def fake_target():
+    """``start(channel, **kw)``: a started fake_target.FakeTarget, closed after the test."""
+    from fake_target import FakeTarget  # python-can and cantools: only the tests that use it
+
+    made = []
+
+    def start(channel: str, **kw):
+        tgt = FakeTarget(channel, **kw)
+        tgt.start()
+        made.append(tgt)
+        return tgt
+
+    yield start
+    for tgt in made:
+        tgt.close()

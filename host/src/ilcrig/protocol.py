@@ -261,20 +261,23 @@ def axis_message(stream: str, axis: int) -> str:
     return stream if axis == 1 else f"{stream}_{axis}"
 
 
-def fault_names(faults: int) -> str:
+def fault_names(faults: int, *, extended: bool = False) -> str:
     """The names of the set bits of a ``FAULTS`` value, comma-separated.
 
     Parameters
     ----------
     faults : int
-        The latched fault bits, 0..255.
+        The latched fault bits, 0..255 (``RIG_STATUS.FAULTS``).
+    extended : bool, optional
+        `faults` is ``RIG_COUNTERS.FAULTS_EXT`` (:data:`FAULT_EXT_BITS`).
 
     Returns
     -------
     str
         e.g. ``"UNDERRUN, HEARTBEAT"``, or ``"no fault bit"``.
     """
-    names = [n for i, n in enumerate(FAULT_BITS) if faults >> i & 1]
+    bits = FAULT_EXT_BITS if extended else FAULT_BITS
+    names = [n for i, n in enumerate(bits) if faults >> i & 1]
     return ", ".join(names) or "no fault bit"
 
 

@@ -28,6 +28,14 @@ target reports FAULT or stops answering. The error names what happened and
 the sample. Any failure or Ctrl-C during a play sends STOP, so the target
 ramps to a safe hold.
 
+**Several axes** (protocol 3, :meth:`Rig.play_axes`): the same play on every
+axis of the target at once. The drive frames go SEQ by SEQ, axis 1 first
+(``RIG_DRIVE``, ``RIG_DRIVE_2``, ...), each stream with its own alive
+counter; the flow-control credit is the least response received over the
+axes; every axis's response (and remote sensor, ``STREAM_ACCEL``) is checked
+as above, and a refusal names the stream (``RIG_RESPONSE_3``). One code path
+plays one axis and N.
+
 A :class:`Rig` is a callable ``drive -> response`` (arrays of shape (n,), mm,
 at :attr:`Rig.rate_hz`): the ``plant`` of :func:`ilcrig.ilc.iterate`.
 """
@@ -44,6 +52,7 @@ import threading
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, NoReturn
 
 import can
@@ -52,16 +61,30 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ilcrig import _checks, protocol
-from ilcrig.errors import CaptureError, InputError, NoTargetError, RigError, TargetFaultError
+from ilcrig.errors import (
+    CaptureError,
+    InputError,
+    InputTypeError,
+    NoTargetError,
+    RigError,
+    TargetFaultError,
+)
 from ilcrig.protocol import Command, Decoded, FrameError, Op, ParamResult, State
 
-__all__ = ["PARAM_ATTEMPTS", "Rig", "open_bus", "vcan_available"]
+__all__ = ["PARAM_ATTEMPTS", "AxesPlay", "Rig", "open_bus", "vcan_available"]
 
 #: What the host listens to (kernel filter): not the counters (100 frames/s,
 #: taken only by :meth:`Rig.counters`) nor the optional valve and force
 #: streams, so a slow host keeps up; a play with the force adds ``RIG_FORCE``
 #: for its duration.
 _LISTEN = ("RIG_PARAM_ACK", "RIG_STATUS", "RIG_RESPONSE")
+#: Why an optional stream's parameter answered UNSUPPORTED (after "target on X node N").
+_NO_SENSOR = {
+    "STREAM_FORCE": "has no load cell (its plant file's load_cell.capacity_kn is 0): "
+    "no force to record",
+    "STREAM_ACCEL": "has no remote sensors (STREAM_ACCEL is UNSUPPORTED: its plant file has no "
+    "coupled specimen with accelerometers, specimen.accel_*): no acceleration to record",
+}
 #: Requests of one parameter read or write before "no target answering".
 PARAM_ATTEMPTS = 3
 #: Shortest wait, s, for the target to confirm a STOP sent because a play failed
@@ -262,8 +285,9 @@ class _MMsgFrames:
         msgs["hdr"]["iovlen"] = 1
         return buf, iov, msgs
 
-    def send(self, frame_id: int, data: NDArray[np.uint8]) -> None:
-        """Send one frame of id `frame_id` per row of `data` (shape (k, dlc)), in order.
+    def send(self, frame_id: int | NDArray[np.int64], data: NDArray[np.uint8]) -> None:
+        """Send one frame per row of `data` (shape (k, dlc)), in order: of id
+        `frame_id`, or of id ``frame_id[i]`` for row i (an array of shape (k,)).
 
         Raises
         ------
@@ -273,13 +297,13 @@ class _MMsgFrames:
         """
         k, dlc = data.shape
         fd = self.sock.fileno()
-        head = np.frombuffer(int(frame_id).to_bytes(4, "little"), dtype=np.uint8)
+        heads = _id_words(frame_id, k)
         idle = 0
         for start in range(0, k, _BATCH):
             m = min(k - start, _BATCH)
             tx = self.tx[:m]
             tx[:] = 0
-            tx[:, 0:4] = head
+            tx[:, 0:4] = heads[start : start + m]
             tx[:, 4] = dlc
             tx[:, 8 : 8 + dlc] = data[start : start + m]
             sent = 0
@@ -371,28 +395,33 @@ class _FrameIO:
         _report_fallback("this kernel has no sendmmsg/recvmmsg")
         return True
 
-    def send(self, frame_id: int, data: NDArray[np.uint8], start: int, stop: int) -> int:
-        """Send frames ``data[start:stop]`` of one id; return `stop`."""
+    def send(
+        self, frame_id: int | NDArray[np.int64], data: NDArray[np.uint8], start: int, stop: int
+    ) -> int:
+        """Send frames ``data[start:stop]``; return `stop`.
+
+        `frame_id` is the id of every row, or an array of shape (len(data),):
+        row i's id (a play of several axes interleaves their streams).
+        """
         if stop <= start:
             return start
         dlc = data.shape[1]
+        ids = np.broadcast_to(np.asarray(frame_id, dtype=np.int64), (data.shape[0],))[start:stop]
         if self.mmsg is not None:
             try:
-                self.mmsg.send(frame_id, data[start:stop])
+                self.mmsg.send(ids, data[start:stop])
                 return stop
             except OSError as exc:
                 if not self._no_mmsg(exc):
                     raise RigError(f"cannot send on {self.bus.channel_info}: {exc}") from exc
         if self.sock is None:
-            for row in data[start:stop]:
+            for fid, row in zip(ids.tolist(), data[start:stop], strict=True):
                 self._send_msg(
-                    can.Message(
-                        arbitration_id=frame_id, data=bytes(row), is_extended_id=False, dlc=dlc
-                    )
+                    can.Message(arbitration_id=fid, data=bytes(row), is_extended_id=False, dlc=dlc)
                 )
             return stop
         buf = np.zeros((stop - start, _CAN_FRAME_BYTES), dtype=np.uint8)
-        buf[:, 0:4] = np.frombuffer(int(frame_id).to_bytes(4, "little"), dtype=np.uint8)
+        buf[:, 0:4] = _id_words(ids, stop - start)
         buf[:, 4] = dlc
         buf[:, 8 : 8 + dlc] = data[start:stop]
         raw = memoryview(buf.tobytes())
@@ -475,6 +504,13 @@ class _FrameIO:
         ).reshape(-1, _CAN_FRAME_BYTES)
 
 
+def _id_words(frame_id: int | NDArray[np.int64], k: int) -> NDArray[np.uint8]:
+    """The first 4 bytes of `k` ``struct can_frame`` records (the id, little-endian):
+    shape (k, 4), of one id or of an id per record."""
+    ids = np.broadcast_to(np.asarray(frame_id, dtype=np.int64), (k,))
+    return np.ascontiguousarray(ids, dtype="<u4").view(np.uint8).reshape(k, 4)
+
+
 def _split_frames(raw: NDArray[np.uint8]) -> Frames:
     """``struct can_frame`` records (shape (k, 16)) -> ids, extended, dlc, data."""
     word = raw[:, 0:4].copy().view("<u4")[:, 0].astype(np.int64)
@@ -516,6 +552,24 @@ class _Stream:
 # --------------------------------------------------------------------------
 # the rig
 # --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AxesPlay:
+    """What :meth:`Rig.play_axes` captured, every axis of the same ticks.
+
+    Attributes
+    ----------
+    positions_mm : ndarray, shape (n, N)
+        Measured position of axis j (its ``RIG_RESPONSE_j``) in column j - 1, mm.
+    accel_m_s2 : ndarray, shape (n, N), or None
+        Axis j's remote sensor (``RIG_ACCEL_j``: the coupled specimen's
+        spindle or beam-end acceleration at its corner), m/s^2, in the DBC's
+        0.01 m/s^2 steps; None when the play did not record them.
+    """
+
+    positions_mm: NDArray[np.float64]
+    accel_m_s2: NDArray[np.float64] | None = None
 
 
 def _softnet_drops() -> int | None:
@@ -614,8 +668,12 @@ class Rig:
         self.channel_info = str(getattr(bus, "channel_info", "CAN bus"))
         self.state: State | None = None
         self.faults = 0
+        #: The latest status's FAULT_AXIS: the axis (1..4) whose fault started
+        #: the safe ramp, 0 for none (protocol 3).
+        self.fault_axis = 0
         self.ramping = False
         self._status_time = 0.0
+        self._listening: tuple[str, ...] = ()
         self._drops0: int | None = None  # the kernel's backlog drops when the play began
         self._listen(_LISTEN)
         self._wait_status()
@@ -736,6 +794,7 @@ class Rig:
 
     def _listen(self, names: tuple[str, ...]) -> None:
         """Let only these messages of our node through (the bus's kernel filter)."""
+        self._listening = names
         self.bus.set_filters(
             [
                 {"can_id": self.codec.frame_id(n), "can_mask": 0x7FF, "extended": False}
@@ -785,6 +844,7 @@ class Rig:
         s = d.signals
         self.state = State(s["STATE"]) if s["STATE"] in State._value2member_map_ else None
         self.faults = s["FAULTS"]
+        self.fault_axis = s.get("FAULT_AXIS", 0)
         self.ramping = bool(s["RAMPING"])
         self._status_time = time.monotonic()
 
@@ -992,11 +1052,12 @@ class Rig:
                 out.update({k: v for k, v in d.signals.items() if k in names})
             return names <= out.keys()
 
-        self._listen((*_LISTEN, "RIG_COUNTERS"))
+        listening = self._listening
+        self._listen((*listening, "RIG_COUNTERS"))
         try:
             self._wait(complete, "every RIG_COUNTERS page")
         finally:
-            self._listen(_LISTEN)
+            self._listen(listening)
         return {n: out[n] for n in sorted(names)}
 
     # ---------------------------------------------------------------- play
@@ -1045,7 +1106,8 @@ class Rig:
         InputError
             The drive is not finite or exceeds the wire range.
         """
-        return self._play(drive, progress, force=False)[0]
+        u = _checks.signal(drive, "drive")
+        return self._play(u[:, None], progress)[0].physical(u.size)
 
     def play_with_force(
         self, drive: ArrayLike, *, progress: Progress | None = None
@@ -1078,82 +1140,196 @@ class Rig:
         CaptureError, TargetFaultError, NoTargetError, InputError
             As for :meth:`play`.
         """
-        return self._play(drive, progress, force=True)
-
-    def _play(
-        self, drive: ArrayLike, progress: Progress | None, *, force: bool
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         u = _checks.signal(drive, "drive")
-        n = u.size
+        streams = self._play(u[:, None], progress, force=True)
+        return streams[0].physical(u.size), streams[1].physical(u.size)
+
+    def play_axes(
+        self, drive: ArrayLike, *, accel: bool = False, progress: Progress | None = None
+    ) -> AxesPlay:
+        """Play a drive of every axis of the target together (protocol 3).
+
+        For every SEQ k the host sends the axes' drive frames SEQ k, axis 1
+        first (``RIG_DRIVE``, ``RIG_DRIVE_2``, ...), each stream with its own
+        alive counter; flow control takes as its credit the least response
+        samples received over the axes. Every axis's ``RIG_RESPONSE_a`` (and,
+        with `accel`, its ``RIG_ACCEL_a``) is checked as :meth:`play` checks
+        the response: a lost, duplicated, reordered or corrupt frame of any
+        stream refuses the capture, naming the stream and the sample. On one
+        axis it is :meth:`play` (the same frames).
+
+        Parameters
+        ----------
+        drive : array_like, shape (n, N)
+            Drive (position reference) of axis j in column j - 1, mm, at
+            :attr:`rate_hz`, within the wire range (+-327.67 mm); N must be
+            :attr:`axes`.
+        accel : bool, optional
+            Also record every axis's remote sensor: ``STREAM_ACCEL`` is
+            written 1 before ARM and 0 after the play.
+        progress : callable, optional
+            As for :meth:`play` (the samples every stream has delivered).
+
+        Returns
+        -------
+        AxesPlay
+            ``positions_mm`` (n, N) and ``accel_m_s2`` (n, N) or None.
+
+        Raises
+        ------
+        InputError
+            The drive is not (n, :attr:`axes`), not finite, or beyond the wire range.
+        RigError
+            `accel` and the target has no remote sensors (``STREAM_ACCEL``
+            answered UNSUPPORTED).
+        CaptureError, TargetFaultError, NoTargetError
+            As for :meth:`play`; a FAULT names its ``FAULT_AXIS`` and, on a
+            target of 2 axes or more, its ``FAULTS_EXT`` causes.
+        """
+        u = _checks.real_array(drive, "drive")
+        if u.ndim != 2 or u.shape[0] < 1:
+            raise InputError(f"drive must be (n, N) with n >= 1, got shape {u.shape}")
+        if u.shape[1] != self.axes:
+            raise InputError(
+                f"drive has {u.shape[1]} axes (columns); the target on {self.channel_info} "
+                f"node {self.node} has {self.axes} (its AXES)"
+            )
+        if u.shape[0] > _checks.MAX_SAMPLES:
+            raise InputError(
+                f"drive has {u.shape[0]} samples; at most {_checks.MAX_SAMPLES} are supported"
+            )
+        if not isinstance(accel, bool):
+            raise InputTypeError(f"accel must be True or False, got {accel!r}")
+        streams = self._play(u, progress, accel=accel)
+        n, axes = u.shape
+        pos = np.column_stack([s.physical(n) for s in streams[:axes]])
+        acc = np.column_stack([s.physical(n) for s in streams[axes:]]) if accel else None
+        return AxesPlay(pos, acc)
+
+    def _drive_frames(self, u: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.uint8]]:
+        """The drive frames of every axis, interleaved SEQ by SEQ (axis 1 first).
+
+        Parameters
+        ----------
+        u : ndarray, shape (n, N)
+            Drive, mm.
+
+        Returns
+        -------
+        ids : ndarray of int64, shape (N * ceil(n / 2),)
+            Row i's bus id.
+        frames : ndarray of uint8, shape (N * ceil(n / 2), 8)
+            Row N k + a - 1: axis a's frame SEQ k, with its own alive counter.
+        """
+        n, axes = u.shape
         sig = self.codec.messages["RIG_DRIVE"].get_signal_by_name("SAMPLE0")
         scale = float(sig.scale)
         counts = np.round(u / scale)
         assert sig.minimum is not None and sig.maximum is not None  # the DBC gives both
         lo, hi = float(sig.minimum) / scale, float(sig.maximum) / scale
-        bad = np.flatnonzero((counts < lo - 0.5) | (counts > hi + 0.5))
+        bad = np.argwhere((counts < lo - 0.5) | (counts > hi + 0.5))
         if bad.size:
-            i = int(bad[0])
+            i, a = (int(v) for v in bad[0])
             raise InputError(
-                f"drive sample {i} ({u[i]:g} mm) is outside the wire range "
-                f"{sig.minimum:g}..{sig.maximum:g} mm"
+                f"drive sample {i}{f' of axis {a + 1}' if axes > 1 else ''} ({u[i, a]:g} mm) "
+                f"is outside the wire range {sig.minimum:g}..{sig.maximum:g} mm"
             )
-        counts = np.clip(counts, lo, hi).astype(np.int64)
+        raw = np.clip(counts, lo, hi).astype(np.int64)
         if n % 2:
-            counts = np.append(counts, counts[-1])
-        pairs = counts.astype(np.int64).reshape(-1, 2)
+            raw = np.vstack([raw, raw[-1:]])
+        pairs = raw.reshape(-1, 2, axes)
         k = np.arange(pairs.shape[0], dtype=np.int64)
-        streams = [_Stream(self.codec, "RIG_RESPONSE", "response", "POSITION", pairs.shape[0])]
-        if force:
-            streams.append(_Stream(self.codec, "RIG_FORCE", "force", "FORCE", pairs.shape[0]))
-        try:
-            c0 = self._counters.get("RIG_DRIVE", -1) + 1
-            frames = self.codec.encode_batch(
-                "RIG_DRIVE", {"SEQ": k, "SAMPLE0": pairs[:, 0], "SAMPLE1": pairs[:, 1]}, c0 + k
-            )
-            self._counters["RIG_DRIVE"] = int((c0 + k[-1]) & 0x0F)
-            report = progress if progress is not None else self.on_progress
-            drive_id = self.codec.frame_id("RIG_DRIVE")
-            self._drops0 = _softnet_drops()  # before the preload, the largest burst
-            try:
-                self._arm()
-                if force:  # ARMED: the write is taken (IDLE and ARMED only)
-                    self._start_force_stream()
-                sent = self._io.send(
-                    drive_id, frames, 0, min(len(frames), self._window_frames(force))
+        names = [protocol.axis_message("RIG_DRIVE", a) for a in range(1, axes + 1)]
+        blocks = []
+        for a, name in enumerate(names):
+            c0 = self._counters.get(name, -1) + 1
+            blocks.append(
+                self.codec.encode_batch(
+                    name, {"SEQ": k, "SAMPLE0": pairs[:, 0, a], "SAMPLE1": pairs[:, 1, a]}, c0 + k
                 )
+            )
+            self._counters[name] = int((c0 + k[-1]) & 0x0F)
+        ids = np.tile(np.array([self.codec.frame_id(m) for m in names], dtype=np.int64), k.size)
+        return ids, np.stack(blocks, axis=1).reshape(k.size * axes, -1)
+
+    def _streams(self, pairs: int, axes: int, *, force: bool, accel: bool) -> list[_Stream]:
+        """The target's streams of a play: every axis's response, then the
+        force (axis 1's), then every axis's remote sensor. One axis's keep
+        their words ("response frame lost"); several axes' are named by their
+        DBC message ("RIG_RESPONSE_3 frame lost")."""
+
+        def per_axis(stream: str, word: str, signal: str) -> list[_Stream]:
+            names = [protocol.axis_message(stream, a) for a in range(1, axes + 1)]
+            return [_Stream(self.codec, m, m if axes > 1 else word, signal, pairs) for m in names]
+
+        out = per_axis("RIG_RESPONSE", "response", "POSITION")
+        if force:
+            out.append(_Stream(self.codec, "RIG_FORCE", "force", "FORCE", pairs))
+        if accel:
+            out += per_axis("RIG_ACCEL", "acceleration", "ACCEL")
+        return out
+
+    def _play(
+        self,
+        u: NDArray[np.float64],
+        progress: Progress | None,
+        *,
+        force: bool = False,
+        accel: bool = False,
+    ) -> list[_Stream]:
+        """Play drive `u` (shape (n, N), mm) on the N axes: the one sequence of
+        every play (PROTOCOL.md "Sequence of a play"); returns the captured
+        streams (:meth:`_streams`' order)."""
+        n, axes = u.shape
+        streams = self._streams((n + 1) // 2, axes, force=force, accel=accel)
+        credit = streams[:axes]  # the responses: the flow-control credit
+        extra = tuple(s.name for s in streams if s.name not in _LISTEN)
+        try:
+            ids, frames = self._drive_frames(u)
+            report = progress if progress is not None else self.on_progress
+            self._drops0 = _softnet_drops()  # before the preload, the largest burst
+            if extra:
+                self._listen((*_LISTEN, *extra))
+            try:
+                self._arm(lambda: self._stream_on("STREAM_ACCEL") if accel else None)
+                if force:  # ARMED: the write is taken (IDLE and ARMED only)
+                    self._stream_on("STREAM_FORCE")
+                ahead = self._window_frames(len(streams))
+                sent = self._io.send(ids, frames, 0, min(len(frames), ahead * axes))
                 self.command(Command.START, n)
-                self._stream(drive_id, frames, sent, n, streams, report)
+                self._stream(ids, frames, sent, n, streams, credit, report)
                 self._wait_status((State.DONE,), "state DONE after the last sample")
                 self.command(Command.STOP)
                 self._wait_status((State.IDLE,), "state IDLE after STOP")
             except BaseException:
                 self._stop_safely()
                 raise
-            if force:  # the bus carries no force frames nobody reads
-                self.write_param("STREAM_FORCE", 0)
+            for on, param in ((force, "STREAM_FORCE"), (accel, "STREAM_ACCEL")):
+                if on:  # the bus carries no frames nobody reads
+                    self.write_param(param, 0)
         finally:
-            if force:
+            if extra:
                 self._listen(_LISTEN)
-        y = streams[0].physical(n)
-        return y, (streams[1].physical(n) if force else np.zeros(0))
+        return streams
 
-    def _window_frames(self, force: bool) -> int:
-        """Drive frames ahead of the response: half as many with the force
-        frames, so the frames queued for us stay within the socket's buffer."""
-        return max(1, self.window // (4 if force else 2))
+    def _window_frames(self, per_seq: int) -> int:
+        """Drive frames of each axis ahead of the response: the target sends
+        `per_seq` frames per SEQ (the axes' responses, the force, the remote
+        sensors), so the frames queued for us stay within the socket's buffer
+        (``window / 2`` for one response stream)."""
+        return max(1, self.window // (2 * per_seq))
 
-    def _start_force_stream(self) -> None:
-        """Write STREAM_FORCE = 1 and listen to RIG_FORCE."""
+    def _stream_on(self, param: str) -> None:
+        """Write an optional stream's parameter (STREAM_FORCE, STREAM_ACCEL) 1;
+        a target without the sensor is one clear RigError."""
         try:
-            self.write_param("STREAM_FORCE", 1)
+            self.write_param(param, 1)
         except RigError as exc:
             if "UNSUPPORTED" in str(exc):
                 raise RigError(
-                    f"target on {self.channel_info} node {self.node} has no load cell "
-                    "(its plant file's load_cell.capacity_kn is 0): no force to record"
+                    f"target on {self.channel_info} node {self.node} {_NO_SENSOR[param]}"
                 ) from None
             raise
-        self._listen((*_LISTEN, "RIG_FORCE"))
 
     def _drain(self) -> None:
         """Drop whatever is queued, keeping only the newest status.
@@ -1174,11 +1350,15 @@ class Rig:
         if last_status is not None:
             self._decode(last_status)
 
-    def _arm(self) -> None:
+    def _arm(self, before: Callable[[], Any] | None = None) -> None:
+        """Bring the target to ARMED (RESET first if it is DONE or FAULT);
+        `before` runs in IDLE, just before the ARM command."""
         self._drain()
         st = self._wait_status()
         if st["STATE"] in (State.DONE, State.FAULT):
             self._resync()
+        if before is not None:
+            before()
         self._drain()
         self.command(Command.ARM)
         self._wait_status((State.ARMED,))
@@ -1186,30 +1366,33 @@ class Rig:
 
     def _stream(
         self,
-        drive_id: int,
+        drive_ids: NDArray[np.int64],
         frames: NDArray[np.uint8],
         sent: int,
         n: int,
         streams: list[_Stream],
+        credit: list[_Stream],
         progress: Progress | None,
     ) -> None:
-        """Keep the drive window full and capture the response, a batch at a time.
+        """Keep the drive window full and capture the streams, a batch at a time.
 
-        The stream frames of a batch (the response, and the force interleaved
-        with it) are checked and stored with one vectorised pass per stream
-        (CRC, DLC, SEQ); anything else in it (a status) is decoded frame by
-        frame, in the order the frames arrived, and a FAULT status refuses the
-        capture at the sample the stream frames before it reached. The
-        response stream (``streams[0]``) is the flow-control credit.
+        The stream frames of a batch (the axes' responses, and the force or
+        remote sensors interleaved with them) are checked and stored with one
+        vectorised pass per stream (CRC, DLC, SEQ); anything else in it (a
+        status) is decoded frame by frame, in the order the frames arrived,
+        and a FAULT status refuses the capture at the sample the stream frames
+        before it reached. `frames` interleaves the N axes' drive frames SEQ
+        by SEQ; the credit is the least response SEQ received over `credit`
+        (one stream per axis).
         """
-        nframes = len(frames)
-        resp = streams[0]
-        ahead = self._window_frames(len(streams) > 1)
+        nframes, axes = len(frames), len(credit)
+        ahead = self._window_frames(len(streams))
+        pairs = nframes // axes
         last_frame_time = time.monotonic()
-        while any(s.expected < nframes for s in streams):
-            room = min(nframes, resp.expected + ahead)
+        while any(s.expected < pairs for s in streams):
+            room = min(nframes, (min(s.expected for s in credit) + ahead) * axes)
             if sent < room:
-                sent = self._io.send(drive_id, frames, sent, room)
+                sent = self._io.send(drive_ids, frames, sent, room)
             ids, ext, dlc, data = self._io.recv(0.05)
             now = time.monotonic()
             which = [~ext & (ids == st.frame_id) for st in streams]
@@ -1231,17 +1414,33 @@ class Rig:
                     self._take(st, data[sel], dlc[sel])
                     got_response = True
             if fault:
-                raise TargetFaultError(
-                    f"target on {self.channel_info} node {self.node} went to FAULT "
-                    f"({protocol.fault_names(self.faults)}) at sample "
-                    f"{2 * resp.expected} of {n}; capture refused{self._kernel_drops()}"
-                )
+                raise TargetFaultError(self._fault_message(2 * min(s.expected for s in credit), n))
             if got_response:
                 last_frame_time = now
                 if progress is not None:
                     progress(min(2 * min(s.expected for s in streams), n), n)
             elif now - last_frame_time > self.timeout_s:
-                self._stalled(2 * min(s.expected for s in streams), now - last_frame_time)
+                lag = min(streams, key=lambda s: s.expected)
+                self._stalled(
+                    2 * lag.expected, now - last_frame_time, lag.name if axes > 1 else "response"
+                )
+
+    def _fault_message(self, sample: int, n: int) -> str:
+        """What a FAULT during a play says: the causes, the FAULT_AXIS, and on a
+        target of 2 axes or more the FAULTS_EXT causes (RIG_COUNTERS page 5)."""
+        causes = protocol.fault_names(self.faults)
+        if self.fault_axis:
+            causes += f"; FAULT_AXIS {self.fault_axis}"
+        if self.axes > 1:
+            try:
+                ext = protocol.fault_names(self.counters()["FAULTS_EXT"], extended=True)
+            except RigError:
+                ext = "not read (no RIG_COUNTERS page 5)"
+            causes += f"; FAULTS_EXT {ext}"
+        return (
+            f"target on {self.channel_info} node {self.node} went to FAULT ({causes}) at "
+            f"sample {sample} of {n}; capture refused{self._kernel_drops()}"
+        )
 
     def _take(self, st: _Stream, data: NDArray[np.uint8], dlc: NDArray[np.uint8]) -> None:
         """Check and store a run of frames of stream `st` (advances ``st.expected``)."""
@@ -1331,14 +1530,14 @@ class Rig:
             f"capture refused{self._kernel_drops()}"
         )
 
-    def _stalled(self, sample: int, silent_s: float) -> None:
+    def _stalled(self, sample: int, silent_s: float, what: str = "response") -> None:
         # alive: it still sends its status (every 50 ms); ten periods of silence
         # mean the target is gone, not just its response stream
         alive = time.monotonic() - self._status_time < 10 * protocol.cycle_time_s("RIG_STATUS")
         if alive:
             state = self.state.name if self.state is not None else "an unknown state"
             raise CaptureError(
-                f"response stream stalled at sample {sample}: no response frame for "
+                f"{what} stream stalled at sample {sample}: no {what} frame for "
                 f"{silent_s:.1f} s while the target reports {state}; capture refused"
                 f"{self._kernel_drops()}"
             )
