@@ -1,23 +1,33 @@
-"""The multi-axis paths of ``ilcrig stimulus``, ``identify`` and ``correct`` (off-line).
+"""The multi-axis paths of ``ilcrig stimulus``, ``identify`` and ``correct``.
 
 :mod:`ilcrig.cli` calls these when a command is multi-axis: ``stimulus
-multisine|pink --axes N``; ``identify --drive U --response Y`` with ``--axes N``
-or several ``--signal``; ``correct`` with a multi-axis model.json (``"kind":
-"mimo"``). They read and write files (:mod:`ilcrig.io`) and stand on
-:mod:`ilcrig.multiaxis`; the bus is never opened (the target is single-axis).
+multisine|pink --axes N``; ``identify`` with ``--axes N`` or several
+``--signal``; ``correct`` with a multi-axis model.json (``"kind": "mimo"``).
+They read and write files (:mod:`ilcrig.io`) and stand on
+:mod:`ilcrig.multiaxis`.
+
+Off-line (``identify --drive U --response Y``, ``correct --offline``) the bus
+is never opened. Otherwise they play on a target of N axes over CAN (the
+rig the command's bus options open, :meth:`ilcrig.session.Rig.play_axes`):
+``identify --axes N`` plays the built-in orthogonal multisines (or
+``--stimulus``) and identifies the responses ``--measure`` names (every
+axis's position ``axis<a>_mm``, its remote sensor ``axis<a>_m/s2``, or
+both); ``correct`` iterates on the rig with the model's responses, which must
+be such channels.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ilcrig import _files, io, mimo, multiaxis, report, signals
-from ilcrig.errors import DataFileError, UsageError
+from ilcrig import _files, io, mimo, multiaxis, protocol, report, signals
+from ilcrig.errors import DataFileError, InputError, LimitError, UsageError
 
 __all__: list[str] = []
 
@@ -94,8 +104,14 @@ def stimulus(args: argparse.Namespace, say: Callable[[str], None]) -> int:
     return 0
 
 
-def identify(args: argparse.Namespace, say: Callable[[str], None]) -> int:
-    """``identify --drive U --response Y`` on several drive channels.
+#: Opens the rig of the bus options: ``with open_rig(args) as (rig, bar)``.
+OpenRig = Callable[[argparse.Namespace], Any]
+
+
+def identify(
+    args: argparse.Namespace, say: Callable[[str], None], open_rig: OpenRig | None = None
+) -> int:
+    """``identify`` on several drive channels: off-line, or on the rig.
 
     Parameters
     ----------
@@ -103,17 +119,18 @@ def identify(args: argparse.Namespace, say: Callable[[str], None]) -> int:
         The parsed options.
     say : callable
         Prints one line.
+    open_rig : callable, optional
+        Opens the rig of the bus options (``cli._open_rig``); needed unless
+        ``--drive`` and ``--response`` are given.
 
     Returns
     -------
     int
         Exit status 0.
     """
-    if args.drive is None or args.response is None:
-        raise UsageError(
-            "multi-axis identification is off-line: give --drive and --response (the target "
-            "is single-axis)"
-        )
+    if args.drive is None:
+        assert open_rig is not None
+        return _identify_rig(args, say, open_rig)
     u_ch = io.read_signals(args.drive, args.signal, unit="mm")
     if args.axes is not None and len(u_ch) != args.axes:
         raise DataFileError(
@@ -134,19 +151,6 @@ def identify(args: argparse.Namespace, say: Callable[[str], None]) -> int:
             say(f"{args.drive if c in u_ch else args.response}: {c.conversion}")
     u = np.column_stack([c.samples for c in u_ch])
     y = np.column_stack([c.samples for c in y_ch])
-    rate = u_ch[0].rate_hz
-    try:
-        model = multiaxis.identify(
-            u,
-            y,
-            rate,
-            period_s=args.period,
-            method=args.method,
-            inputs=_columns(u_ch),
-            outputs=_columns(y_ch),
-        )
-    except ValueError as exc:
-        raise DataFileError(args.drive, str(exc)) from None
     stim = {
         "kind": "file",
         "drive": str(args.drive),
@@ -154,6 +158,82 @@ def identify(args: argparse.Namespace, say: Callable[[str], None]) -> int:
         "method": args.method,
         "period_s": args.period,
     }
+    return _write_model(
+        args, say, (u, y, u_ch[0].rate_hz), (_columns(u_ch), _columns(y_ch)), stim, args.drive
+    )
+
+
+def _identify_rig(args: argparse.Namespace, say: Callable[[str], None], open_rig: OpenRig) -> int:
+    """``identify --axes N`` on the rig: play the identification, fit, write."""
+    if args.duration is not None:
+        raise UsageError(
+            "--duration cannot be used with --axes (the built-in multi-axis stimulus is N "
+            f"experiments of {multiaxis.ID_PERIODS} periods of --period s)"
+        )
+    file_u = None
+    if args.stimulus is not None:
+        file_u = io.read_signals(args.stimulus, args.signal, unit="mm")
+        for c in file_u:
+            if c.conversion:
+                say(f"{args.stimulus}: {c.conversion}")
+        if args.axes is not None and len(file_u) != args.axes:
+            raise DataFileError(
+                args.stimulus,
+                f"has {len(file_u)} drive channels {_columns(file_u)}, --axes says {args.axes}",
+            )
+    measure = args.measure or "position"
+    source = str(args.stimulus or "the built-in stimulus")
+    with open_rig(args) as (rig, bar):
+        where = f"the target on {rig.channel_info} node {rig.node}"
+        axes = rig.axes
+        if axes < 2:
+            raise UsageError(f"{where} has one axis (its AXES): identify it without --axes")
+        if args.axes is not None and args.axes != axes:
+            raise UsageError(f"--axes {args.axes}: {where} has {axes} axes (its AXES)")
+        rate = rig.rate_hz
+        stim: dict[str, Any]
+        if file_u is not None:
+            if len(file_u) != axes:
+                raise DataFileError(
+                    args.stimulus,
+                    f"has {len(file_u)} drive channels {_columns(file_u)}; {where} has {axes} axes",
+                )
+            io.check_rate(args.stimulus, file_u[0], rate)
+            u = np.column_stack([c.samples for c in file_u])
+            inputs = _columns(file_u)
+            stim = {"kind": "file", "file": str(args.stimulus), "period_s": args.period}
+        else:
+            period = multiaxis.ID_PERIOD_S if args.period is None else args.period
+            u, stim = multiaxis.identification_drives(axes, rate, period_s=period)
+            inputs = multiaxis.rig_inputs(axes)
+            args.period = period
+        try:
+            multiaxis.rig_limits(rig, inputs).check(u, rate)
+        except LimitError as exc:
+            raise DataFileError(source, str(exc)) from None
+        outputs = multiaxis.rig_outputs(axes, measure)
+        bar.name("identify", "rig", 0)
+        y = np.asarray(multiaxis.rig_plant(rig, outputs)(u))
+        stim.update(method=args.method, measure=measure, rig=f"{rig.channel_info} node {rig.node}")
+    return _write_model(args, say, (u, y, rate), (inputs, outputs), stim, source)
+
+
+def _write_model(
+    args: argparse.Namespace,
+    say: Callable[[str], None],
+    record: tuple[np.ndarray, np.ndarray, float],
+    names: tuple[Sequence[str], Sequence[str]],
+    stim: dict[str, Any],
+    source: str,
+) -> int:
+    """Identify the model of ``record = (u, y, rate_hz)`` and write -o."""
+    u, y, rate = record
+    try:
+        model = multiaxis.identify(
+            u, y, rate, period_s=args.period, method=args.method, inputs=names[0], outputs=names[1]
+        )
+    except ValueError as exc:
+        raise DataFileError(source, str(exc)) from None
     with _files.transaction():
         io.write_json(args.output, multiaxis.model_record(model, stim))
     say(model.describe())
@@ -200,8 +280,18 @@ def _reference(args: argparse.Namespace, model: mimo.MimoModel) -> np.ndarray:
     return r
 
 
-def correct(args: argparse.Namespace, record: dict[str, Any], say: Callable[[str], None]) -> int:
-    """``correct REFERENCE --model mimo.json --offline``: model iterations, n_u drives.
+def correct(
+    args: argparse.Namespace,
+    record: dict[str, Any],
+    say: Callable[[str], None],
+    open_rig: OpenRig | None = None,
+) -> int:
+    """``correct REFERENCE --model mimo.json``: model iterations, then rig iterations.
+
+    Off-line (``--offline``) the model iterations only; otherwise the rig
+    iterations on the target of the bus options, whose axes must be the
+    model's drives and whose response channels (``axis<a>_mm``,
+    ``axis<a>_m/s2``) the model's responses.
 
     Parameters
     ----------
@@ -211,6 +301,9 @@ def correct(args: argparse.Namespace, record: dict[str, Any], say: Callable[[str
         The model file's JSON.
     say : callable
         Prints one line.
+    open_rig : callable, optional
+        Opens the rig of the bus options (``cli._open_rig``); needed without
+        ``--offline``.
 
     Returns
     -------
@@ -224,10 +317,18 @@ def correct(args: argparse.Namespace, record: dict[str, Any], say: Callable[[str
     if args.axes is not None and args.axes != model.n_u:
         raise DataFileError(args.model, f"has {model.n_u} drives, --axes says {args.axes}")
     if not args.offline:
-        raise UsageError(
-            f"{args.model} is a multi-axis model: correct it off-line (--offline); the bus "
-            "path is single-axis, as the target is"
-        )
+        if args.first_play_level is not None:
+            raise UsageError(
+                "--first-play-level cannot be used with a multi-axis model (single-axis only)"
+            )
+        try:  # before the bus: are they a rig's channels at all?
+            multiaxis.rig_channels(model.outputs, protocol.AXES_MAX)
+        except InputError:
+            raise DataFileError(
+                args.model,
+                f"is a multi-axis model of the responses {model.outputs}, which are not a rig "
+                "target's channels (axis<a>_mm, axis<a>_m/s2): correct it off-line (--offline)",
+            ) from None
     r = _reference(args, model)
     name = Path(args.reference).stem
     say(model.describe())
@@ -242,9 +343,35 @@ def correct(args: argparse.Namespace, record: dict[str, Any], say: Callable[[str
             + " ".join(f"{f:12.3f}" for f in p.fits)
         )
 
-    res = multiaxis.run_correction(
-        r, model, None, model_iterations=args.model_iterations, gain=args.gain, after_play=row
+    run = functools.partial(
+        multiaxis.run_correction,
+        r,
+        model,
+        model_iterations=args.model_iterations,
+        gain=args.gain,
+        after_play=row,
     )
+    if args.offline:
+        res = run(None)
+    else:
+        assert open_rig is not None
+        with open_rig(args) as (rig, _):
+            where = f"the target on {rig.channel_info} node {rig.node}"
+            if rig.axes != model.n_u:
+                raise DataFileError(
+                    args.model, f"has {model.n_u} drives; {where} has {rig.axes} axes (its AXES)"
+                )
+            io.check_model_rate(args.model, model.rate_hz, rig.rate_hz)
+            try:
+                plant = multiaxis.rig_plant(rig, model.outputs)
+            except InputError as exc:
+                raise DataFileError(args.model, str(exc)) from None
+            res = run(
+                plant,
+                iterations=3 if args.iterations is None else args.iterations,
+                target_fit=args.target_fit,
+                limits=multiaxis.rig_limits(rig, model.inputs),
+            )
     drives = [
         io.Channel(res.drive[:, j], model.rate_hz, *(io._split_column(c)[0], "mm"))
         for j, c in enumerate(model.inputs)
@@ -256,6 +383,10 @@ def correct(args: argparse.Namespace, record: dict[str, Any], say: Callable[[str
         if args.report:
             sections = res.report_sections(name)
             report.write_report(args.report, sections, title=f"ilcrig correct: {name} (multi-axis)")
-    worst = max(p.worst for p in res.plays)
-    say(f"wrote {args.output} ({model.n_u} drive channels; model fit, worst channel {worst:.3f} %)")
+    where = "model" if args.offline else "rig"
+    worst = max(p.worst for p in res.plays if p.source == where)
+    say(
+        f"wrote {args.output} ({model.n_u} drive channels; {where} fit, worst channel "
+        f"{worst:.3f} %)"
+    )
     return 0

@@ -300,7 +300,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         raise UsageError("identify off-line needs both --drive and --response")
     if offline:
         _refuse(
-            _given(args, stimulus="--stimulus", duration="--duration")
+            _given(args, stimulus="--stimulus", duration="--duration", measure="--measure")
             + _options.bus_options_given(args),
             "with --drive/--response (off-line: no stimulus is played, no bus is opened)",
         )
@@ -309,7 +309,10 @@ def cmd_identify(args: argparse.Namespace) -> int:
     elif args.signal is not None and args.stimulus is None:
         raise UsageError("--signal needs --stimulus or --drive (the file it picks a channel of)")
     if not _multi_axis(args):
-        _refuse(_given(args, period="--period", method="--method"), "without --axes")
+        _refuse(
+            _given(args, period="--period", method="--method", measure="--measure"),
+            "without --axes",
+        )
     _outputs(
         ("-o", args.output, "file", JSON_OUT, "a JSON model"),
         inputs=[args.drive, args.response, args.stimulus],
@@ -318,7 +321,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         from ilcrig import _cli_mimo
 
         args.method = args.method or "multisine"
-        return _cli_mimo.identify(args, _say)
+        return _cli_mimo.identify(args, _say, _open_rig)
     args.signal = _single(args.signal, "--signal", "several drive channels need --axes")
     args.response_signal = _single(
         args.response_signal, "--response-signal", "several responses need --axes"
@@ -418,7 +421,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if raw.get("kind") == "mimo":
         from ilcrig import _cli_mimo
 
-        return _cli_mimo.correct(args, raw, _say)
+        return _cli_mimo.correct(args, raw, _say, _open_rig)
     if args.axes is not None and args.axes != 1:
         raise DataFileError(args.model, f"is a single-axis model; --axes says {args.axes}")
     model, record = io.read_model(args.model)
@@ -451,11 +454,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
         res = run(None)
     else:
         with _open_rig(args) as (rig, bar):
-            if abs(rig.rate_hz - model.rate_hz) > 1e-6 * model.rate_hz:
-                raise DataFileError(
-                    args.model,
-                    f"model rate {model.rate_hz:g} Hz differs from the rig's {rig.rate_hz:g} Hz",
-                )
+            io.check_model_rate(args.model, model.rate_hz, rig.rate_hz)
             res = run(
                 rig,
                 limits=workflow.rig_limits(rig),
@@ -751,14 +750,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _axes_option(
         s,
-        "off-line multi-axis identification: N drive channels (default every "
-        "channel of --drive, or the --signal list)",
+        "multi-axis identification: N drive channels (off-line default every channel of "
+        "--drive, or the --signal list; on the rig its N axes, played together)",
     )
     s.add_argument(
         "--period",
         type=num("--period", **positive),
         default=None,
-        help="multi-axis: the orthogonal multisine's period, s (default: found from the drive)",
+        help="multi-axis: the orthogonal multisine's period, s (default: found from the drive; "
+        "the built-in stimulus on the rig: 10)",
+    )
+    s.add_argument(
+        "--measure",
+        choices=("position", "accel", "both"),
+        default=None,
+        help="multi-axis on the rig: the responses identified, every axis's position "
+        "axis<a>_mm (default), its remote sensor axis<a>_m/s2, or both",
     )
     s.add_argument(
         "--method",

@@ -98,6 +98,7 @@ __all__ = [
     "RPC_EXTENSIONS",
     "SIGNAL_EXTENSIONS",
     "Channel",
+    "check_model_rate",
     "check_rate",
     "read_channels",
     "read_json",
@@ -464,6 +465,24 @@ def check_rate(path: str | os.PathLike[str], channel: Channel, rate_hz: float) -
     if abs(channel.rate_hz - rate) > 1e-6 * rate:
         raise DataFileError(
             path, f"sample rate {channel.rate_hz:g} Hz differs from the expected {rate:g} Hz"
+        )
+
+
+def check_model_rate(
+    path: str | os.PathLike[str], model_rate_hz: float, rig_rate_hz: float
+) -> None:
+    """Raise DataFileError unless the model of `path` is at the rig's rate.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The model file (for the message).
+    model_rate_hz, rig_rate_hz : float
+        Hz; a relative difference above 1e-6 is an error.
+    """
+    if abs(rig_rate_hz - model_rate_hz) > 1e-6 * model_rate_hz:
+        raise DataFileError(
+            path, f"model rate {model_rate_hz:g} Hz differs from the rig's {rig_rate_hz:g} Hz"
         )
 
 

@@ -3,8 +3,8 @@
 A *multi-axis plant* is any callable ``plant(drive) -> response`` with drives of
 shape (n, n_u), mm, and responses (n, n_y) in the responses' units, at the
 model's rate: the reference plant (``ilcrig._fourposter``), a simulator, a
-controller reached through files. The bus path stays single-axis (the target
-is).
+controller reached through files, a rig target of N axes over CAN
+(:func:`rig_plant`).
 
 - :func:`identification_drives`: the orthogonal multisines back to back, one
   record (what a controller plays from one drive file), and its description;
@@ -16,7 +16,12 @@ is).
 - :func:`run_per_channel`: the same plays with every channel corrected on its
   own (single-axis correction with the diagonal of the same FRF): what a
   single-axis tool does on a multi-axis rig;
-- :func:`model_record`: model.json's content.
+- :func:`model_record`: model.json's content;
+- :func:`rig_outputs`, :func:`rig_plant`, :func:`rig_limits`: a rig target of
+  N axes over CAN (:meth:`ilcrig.session.Rig.play_axes`) as a multi-axis
+  plant, its response channels named ``axis<a>_mm`` (axis a's measured
+  position) and ``axis<a>_m/s2`` (its remote sensor), its drives
+  ``axis<a>_mm``, and its per-axis drive limits.
 
 No printing and no argparse here: the CLI and the demo both stand on it.
 """
@@ -41,6 +46,7 @@ __all__ = [
     "ID_RMS_MM",
     "ID_SEED",
     "ID_SLOPE",
+    "RIG_MEASURES",
     "MultiCorrection",
     "MultiPlay",
     "find_period",
@@ -48,6 +54,11 @@ __all__ = [
     "identify",
     "identify_rig",
     "model_record",
+    "rig_channels",
+    "rig_inputs",
+    "rig_limits",
+    "rig_outputs",
+    "rig_plant",
     "run_correction",
     "run_per_channel",
 ]
@@ -66,6 +77,11 @@ ID_RMS_MM = 6.0
 ID_SEED = 11
 
 MultiPlant = Callable[[NDArray[np.float64]], ArrayLike]
+
+#: A rig's response channels of each axis: what is measured -> its unit (the
+#: column ``axis<a>_<unit>``): the position (RIG_RESPONSE_a), the remote
+#: sensor's acceleration (RIG_ACCEL_a).
+RIG_MEASURES = {"position": "mm", "accel": "m/s2"}
 
 
 def identification_drives(
@@ -670,3 +686,150 @@ def model_record(model: mimo.MimoModel, stimulus_desc: dict[str, Any]) -> dict[s
     d["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     d["ilcrig_version"] = __version__
     return d
+
+
+def rig_inputs(axes: int) -> tuple[str, ...]:
+    """The drive channels of a rig of `axes` axes: ``("axis1_mm", ..., "axisN_mm")``.
+
+    Parameters
+    ----------
+    axes : int
+        N.
+
+    Returns
+    -------
+    tuple of str
+    """
+    n = _checks.integer(axes, "axes", lo=1)
+    return tuple(f"axis{a}_mm" for a in range(1, n + 1))
+
+
+def rig_outputs(axes: int, measure: str = "position") -> tuple[str, ...]:
+    """The response channels of a rig of `axes` axes that a correction targets.
+
+    Parameters
+    ----------
+    axes : int
+        N.
+    measure : {"position", "accel", "both"}, optional
+        Every axis's measured position (``axis<a>_mm``), every axis's remote
+        sensor (``axis<a>_m/s2``, the four-poster's spindle accelerations),
+        or both (the positions first).
+
+    Returns
+    -------
+    tuple of str
+        N or 2N column names.
+    """
+    measure = _checks.one_of(measure, "measure", (*RIG_MEASURES, "both"))
+    units = list(RIG_MEASURES.values()) if measure == "both" else [RIG_MEASURES[measure]]
+    n = _checks.integer(axes, "axes", lo=1)
+    return tuple(f"axis{a}_{unit}" for unit in units for a in range(1, n + 1))
+
+
+def rig_channels(outputs: Sequence[str], axes: int) -> list[tuple[int, str]]:
+    """Where a rig of `axes` axes measures each response channel of `outputs`.
+
+    Parameters
+    ----------
+    outputs : sequence of str
+        Names of :func:`rig_outputs` (``axis3_mm``, ``axis1_m/s2``, ...).
+    axes : int
+        N.
+
+    Returns
+    -------
+    list of (int, str)
+        ``(axis - 1, unit)`` of each, the unit one of :data:`RIG_MEASURES`'.
+
+    Raises
+    ------
+    InputError
+        A name that is no channel of such a rig (another unit, another axis).
+    """
+    if isinstance(outputs, str) or not outputs:
+        raise InputError("outputs must be a non-empty sequence of channel names")
+    out = []
+    for column in outputs:
+        name, _, unit = str(column).rpartition("_")
+        digits = name[4:] if name.startswith("axis") else ""
+        if not (unit in RIG_MEASURES.values() and digits.isdigit() and 1 <= int(digits) <= axes):
+            raise InputError(
+                f"{column!r} is not a response channel of a rig of {axes} axes (those are "
+                f"{', '.join(rig_outputs(axes, 'both'))})"
+            )
+        out.append((int(digits) - 1, unit))
+    return out
+
+
+def _rig_axes(rig: Any, method: str) -> int:
+    """The rig's ``axes``, or InputTypeError when it is not a rig with `method`."""
+    if not callable(getattr(rig, method, None)) or not hasattr(rig, "axes"):
+        raise InputTypeError(f"rig must have axes and {method}(), got {type(rig).__name__}")
+    return _checks.integer(rig.axes, "rig.axes", lo=1)
+
+
+def rig_plant(rig: Any, outputs: Sequence[str]) -> MultiPlant:
+    """A rig target of N axes as a :data:`MultiPlant`: ``u (n, N) mm -> y (n, n_y)``.
+
+    Each call is one :meth:`ilcrig.session.Rig.play_axes` (with the remote
+    sensors when an output is an acceleration), its channels picked in the
+    order of `outputs`: the plant of :func:`run_correction` and
+    :func:`identify_rig`.
+
+    Parameters
+    ----------
+    rig : ilcrig.session.Rig
+        Or anything with ``axes`` and ``play_axes(u, accel=bool)`` returning
+        ``positions_mm`` and ``accel_m_s2`` (n, N).
+    outputs : sequence of str
+        The response channels, names of :func:`rig_outputs` (``axis3_mm``,
+        ``axis1_m/s2``, ...), e.g. a model's ``outputs``.
+
+    Returns
+    -------
+    callable
+        ``plant(drive (n, N) mm) -> response (n, len(outputs))``, mm and m/s^2.
+
+    Raises
+    ------
+    InputError
+        An output that is no channel of this rig.
+    """
+    picks = rig_channels(outputs, _rig_axes(rig, "play_axes"))
+    accel = any(unit == RIG_MEASURES["accel"] for _, unit in picks)
+
+    def plant(drive: NDArray[np.float64]) -> NDArray[np.float64]:
+        got = rig.play_axes(drive, accel=accel)
+        by_unit = {
+            RIG_MEASURES["position"]: got.positions_mm,
+            RIG_MEASURES["accel"]: got.accel_m_s2,
+        }
+        return np.column_stack([by_unit[unit][:, a] for a, unit in picks])
+
+    return plant
+
+
+def rig_limits(rig: Any, names: Sequence[str] = ()) -> mimo.DriveLimits:
+    """The drive limits of every axis of a rig target (its per-axis software limits).
+
+    Parameters
+    ----------
+    rig : ilcrig.session.Rig
+        Or anything with ``axes`` and ``read_param(name, axis=a)``.
+    names : sequence of str, optional
+        The drive channels' names, for the messages (default :func:`rig_inputs`).
+
+    Returns
+    -------
+    ilcrig.mimo.DriveLimits
+        One :class:`ilcrig.limits.Limits` per axis
+        (:func:`ilcrig.workflow.rig_limits` of that axis).
+    """
+    from ilcrig import workflow
+
+    axes = _rig_axes(rig, "read_param")
+    return mimo.DriveLimits(
+        tuple(workflow.rig_limits(rig, a) for a in range(1, axes + 1)),
+        names=tuple(names) or rig_inputs(axes),
+    )

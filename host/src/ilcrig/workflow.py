@@ -74,7 +74,7 @@ Plant = Callable[[NDArray[np.float64]], ArrayLike]
 
 
 class _ParamReader(Protocol):
-    def read_param(self, name: str) -> float: ...
+    def read_param(self, name: str, *, axis: int = ...) -> float: ...
 
 
 def stimulus(
@@ -318,13 +318,16 @@ def model_record(
     return d
 
 
-def rig_limits(rig: _ParamReader) -> Limits:
+def rig_limits(rig: _ParamReader, axis: int = 1) -> Limits:
     """The ILC drive limits from a target's software stroke and velocity limits.
 
     Parameters
     ----------
     rig : object with ``read_param(name) -> float``
         e.g. :class:`ilcrig.session.Rig`.
+    axis : int, optional
+        The axis whose limits (per-axis parameters, protocol 3), default 1;
+        another than 1 needs ``read_param(name, axis=axis)``.
 
     Returns
     -------
@@ -332,9 +335,10 @@ def rig_limits(rig: _ParamReader) -> Limits:
     """
     if not callable(getattr(rig, "read_param", None)):
         raise InputTypeError(f"rig must have read_param(name), got {type(rig).__name__}")
+    kw = {} if axis == 1 else {"axis": axis}
     return Limits(
-        stroke_mm=rig.read_param("LIMIT_STROKE"),
-        velocity_mm_s=rig.read_param("LIMIT_VELOCITY"),
+        stroke_mm=rig.read_param("LIMIT_STROKE", **kw),
+        velocity_mm_s=rig.read_param("LIMIT_VELOCITY", **kw),
         acceleration_mm_s2=DEFAULT_LIMITS.acceleration_mm_s2,
     )
 
