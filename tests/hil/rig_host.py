@@ -26,7 +26,6 @@ COUNTER_PAGES_AXES = {p for s in DB.get_message_by_name("RIG_COUNTERS").signals
                       for p in (s.multiplexer_ids or ())}
 COUNTER_PAGES = COUNTER_PAGES_AXES - set(
     DB.get_message_by_name("RIG_COUNTERS").get_signal_by_name("FAULTS_EXT").multiplexer_ids)
-HOST_MSGS = ("RIG_COMMAND", "RIG_HEARTBEAT", "RIG_PARAM_REQUEST", "RIG_DRIVE")
 STATES = {0: "IDLE", 1: "ARMED", 2: "RUNNING", 3: "DONE", 4: "FAULT"}
 
 
@@ -127,13 +126,15 @@ class Host:
         self.bus = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False,
                            can_filters=self._filters(node, counters=False))
         raise_rcvbuf(self.bus.socket)
-        self.counters = {n: 0 for n in HOST_MSGS}
+        self.counters = {m.name: 0 for m in DB.messages if m.senders == ["HOST"]}
         self.ids = {node_id(m.name, node): m for m in DB.messages}
         self.lock = threading.Lock()
         self.frames: list[tuple[str, dict, can.Message]] = []
         self.status: dict | None = None
         self.responses: dict[int, tuple[float, float]] = {}
         self.response_order: list[int] = []
+        #: every axis's response and remote-sensor stream: name -> SEQ -> its two samples
+        self.streams: dict[str, dict[int, tuple[float, float]]] = {}
         self.bad_crc_rx = 0
         self._hb = None
         self._stop = threading.Event()
@@ -174,6 +175,9 @@ class Host:
                 elif msg.name == "RIG_RESPONSE":
                     self.response_order.append(d["SEQ"])
                     self.responses[d["SEQ"]] = (d["POSITION0"], d["POSITION1"])
+                if msg.name.startswith(("RIG_RESPONSE", "RIG_ACCEL")):
+                    v = [d[k] for k in d if k not in ("CRC", "COUNTER", "SEQ")]
+                    self.streams.setdefault(msg.name, {})[d["SEQ"]] = (v[0], v[1])
 
     # ------------------------------------------------------------ send
     def send(self, name: str, **signals) -> None:
@@ -211,12 +215,29 @@ class Host:
             self._hb.stop()
         self._hb = None
 
-    def param(self, op: str, name: str, value=0, timeout: float = 10.0) -> dict:
+    @staticmethod
+    def axis_message(stream: str, axis: int) -> str:
+        """Axis `axis`'s (1..4) message of a per-axis stream: RIG_DRIVE, RIG_DRIVE_2, ..."""
+        return stream if axis == 1 else f"{stream}_{axis}"
+
+    def stream_samples(self, name: str) -> list[float]:
+        """A response or remote-sensor stream's samples, SEQ 0 on, up to the first gap."""
+        with self.lock:
+            got = dict(self.streams.get(name, {}))
+        out: list[float] = []
+        k = 0
+        while k in got:
+            out.extend(got[k])
+            k += 1
+        return out
+
+    def param(self, op: str, name: str, value=0, timeout: float = 10.0, axis: int = 1) -> dict:
         pid = {s.name: s.multiplexer_ids[0] for s in DB.get_message_by_name("RIG_PARAM_REQUEST").signals
                if s.multiplexer_ids}[name]
         with self.lock:
             n0 = len(self.frames)
-        self.send("RIG_PARAM_REQUEST", OP={"WRITE": 1, "READ": 2}[op], PARAM_ID=pid, **{name: value})
+        self.send("RIG_PARAM_REQUEST", OP={"WRITE": 1, "READ": 2}[op], PARAM_ID=pid,
+                  AXIS=axis - 1, **{name: value})
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             new, n0 = self._new_frames(n0)
