@@ -51,7 +51,8 @@
     X(HARD_VALVE,         hard_valve,         18, RO,   SH, 0, INT32_MAX)                        \
     X(BUFFER_CAPACITY,    buffer_capacity,    19, RO,   SH, 0, 65535)                            \
     X(PROTOCOL_VERSION,   protocol_version,   20, RO,   SH, 0, 65535)                            \
-    X(AXES,               axes,               21, RO,   SH, 0, 65535)
+    X(AXES,               axes,               21, RO,   SH, 0, 65535)                            \
+    X(WARP_WEIGHT,        warp_weight,        22, RO,   AX, -4000000, 4000000)
 /* clang-format on */
 
 #define RIG_PROTO_PARAM_ENUM(NAME, field, id, access, scope, min, max) RIG_PARAM_##NAME = (id),

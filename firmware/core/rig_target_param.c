@@ -293,6 +293,12 @@ static int32_t rig_param_get_axes(const rig_target_t *t, unsigned axis)
     return (int32_t)RIG_TARGET_N(t);
 }
 
+/* the axis's warp weight, Q8.24 -> 1e-6, rounded (|w| <= 4: fits) */
+static int32_t rig_param_get_warp_weight(const rig_target_t *t, unsigned axis)
+{
+    return rig_sat_s32(rig_rshift_round((int64_t)t->ac.warp_w_q24[axis] * 1000000, 24u));
+}
+
 /* ---------------------------------------------------------------- table */
 #define RIG_PARAM_SETTER_RW(field)   rig_param_set_##field
 #define RIG_PARAM_SETTER_IDLE(field) rig_param_set_##field

@@ -92,6 +92,7 @@ DEFAULT_PARAMS = {
     "BUFFER_CAPACITY": 2048,
     "PROTOCOL_VERSION": int(DBC.version.rsplit("-", 1)[1]),  # VERSION "ilcrig-rig-N"
     "AXES": 1,
+    "WARP_WEIGHT": 0,
 }
 #: RIG_COUNTERS' pages (its multiplexer) a single-axis target sends: page ->
 #: signal names; FAULTS_EXT's page is a target of 2 axes or more's (PROTOCOL.md).

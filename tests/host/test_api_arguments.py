@@ -199,6 +199,8 @@ BAD = [
     ("multiaxis.rig_channels", lambda: multiaxis.rig_channels(["axis1_kN"], 2), InputError, "not a response channel"),
     ("multiaxis.rig_plant", lambda: multiaxis.rig_plant(object(), ["axis1_mm"]), InputTypeError, r"rig must have axes and play_axes\(\)"),
     ("multiaxis.rig_limits", lambda: multiaxis.rig_limits(object()), InputTypeError, r"rig must have axes and read_param\(\)"),
+    ("multiaxis.within_differential", lambda: multiaxis.within_differential(np.zeros((4, 2)), None), InputTypeError, "limits must be a DriveLimits"),
+    ("multiaxis.within_differential", lambda: multiaxis.within_differential(np.zeros(4), mimo.DriveLimits()), InputError, "drive must be 2-D"),
     ("io.check_model_rate", lambda: io.check_model_rate("m.json", 1000.0, 500.0), InputError, r"m\.json: model rate 1000 Hz differs from the rig's 500 Hz"),
     ("roads.track_coherence", lambda: roads.track_coherence([1.0], 0.0), InputError, "track_m"),
     ("roads.wheel_tracks", lambda: roads.wheel_tracks(1000.0, 1.0, road_class="Z"), InputError, "road_class"),

@@ -171,3 +171,37 @@ def test_two_drives_three_responses_by_the_pseudo_inverse():
     bad[:, 2] = np.roll(bad[:, 2], 500)
     out = mimo.iterate(bad, AxleRig(3), model, iterations=2, min_improvement=None)
     assert all(np.all(np.isfinite(h)) for h in out.history)
+
+
+class _WarpRig:
+    """A rig stub of four axes whose target has a 20 mm warp on (1, -1, -1, 1)."""
+
+    axes = 4
+
+    def read_param(self, name, axis=1):
+        values = {"LIMIT_STROKE": 250.0, "LIMIT_VELOCITY": 9000.0, "LIMIT_ACCELERATION": 1e7,
+                  "LIMIT_WARP": 20.0, "RATE_HZ": 500.0}
+        if name == "WARP_WEIGHT":
+            return (1.0, -1.0, -1.0, 1.0)[axis - 1]
+        return values[name]
+
+
+def test_the_rigs_warp_limit_and_the_built_in_stimulus_within_it():
+    """rig_limits reads the target's warp (LIMIT_WARP on the axes' WARP_WEIGHT), less
+    the drive's wire rounding (4 x 0.005 mm); within_differential scales the
+    built-in multisines to 80 % of it, and a drive beyond it is refused."""
+    lim = multiaxis.rig_limits(_WarpRig())
+    (warp,) = lim.differential
+    assert warp.name == "warp" and warp.weights == (1.0, -1.0, -1.0, 1.0)
+    assert warp.max_mm == pytest.approx(20.0 - 4 * 0.005)
+    u, _ = multiaxis.identification_drives(4, 500.0, period_s=2.0)
+    peak = np.max(np.abs(u @ np.array(warp.weights)))
+    assert peak > 20.0  # the built-in level alone would twist the car beyond it
+    v, scale = multiaxis.within_differential(u, lim)
+    assert scale == pytest.approx(0.8 * warp.max_mm / peak)
+    assert np.max(np.abs(v @ np.array(warp.weights))) == pytest.approx(0.8 * warp.max_mm)
+    lim.check(v, 500.0)
+    with pytest.raises(LimitError, match="warp"):
+        lim.check(u, 500.0)
+    w, one = multiaxis.within_differential(v, lim)
+    assert one == 1.0 and w is not None and np.array_equal(w, v)

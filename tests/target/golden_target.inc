@@ -1,6 +1,6 @@
 /* golden_target.inc - recorded by `build/test_target_golden --print` on 2026-12-17
  * (before issue 18; the three "params" rows again after protocol 3, which reads
- * three more parameters and answers PROTOCOL_VERSION 3: every other row is
+ * four more parameters and answers PROTOCOL_VERSION 3: every other row is
  * unchanged): plant, session, FNV-1a 64 of every frame sent, frames. */
     { "hil/plants/linear.ini", "play", 0xeb817b3a120f460cull, 1318u },
     { "hil/plants/linear.ini", "stroke", 0xe9200303450ae24dull, 1402u },
@@ -9,7 +9,7 @@
     { "hil/plants/linear.ini", "heartbeat", 0x3a244180f5649aaeull, 648u },
     { "hil/plants/linear.ini", "stop", 0xfaf56ac331389526ull, 814u },
     { "hil/plants/linear.ini", "valve", 0x6ed428f0aa3e5aebull, 1151u },
-    { "hil/plants/linear.ini", "params", 0x28a3ac7d05af1197ull, 51u },
+    { "hil/plants/linear.ini", "params", 0xfc02bfef3b7db70eull, 52u },
     { "hil/plants/default.ini", "play", 0x0cf0b24da5168b82ull, 1318u },
     { "hil/plants/default.ini", "stroke", 0x26ece540e53fc7cbull, 1402u },
     { "hil/plants/default.ini", "velocity", 0xd57b157f2d80d609ull, 417u },
@@ -17,7 +17,7 @@
     { "hil/plants/default.ini", "heartbeat", 0x47e6cdf813784211ull, 648u },
     { "hil/plants/default.ini", "stop", 0x4aac2549b3da6ddcull, 814u },
     { "hil/plants/default.ini", "valve", 0x02576bce02e892baull, 1151u },
-    { "hil/plants/default.ini", "params", 0x415c40bd6946c868ull, 51u },
+    { "hil/plants/default.ini", "params", 0x2683575c39d77877ull, 52u },
     { "hil/plants/mts850-damper.ini", "play", 0x14719fe43a6f3858ull, 1318u },
     { "hil/plants/mts850-damper.ini", "stroke", 0xd9ce1b3a85b8f5ecull, 1402u },
     { "hil/plants/mts850-damper.ini", "velocity", 0xf3b6373bbb9ff14full, 417u },
@@ -25,5 +25,5 @@
     { "hil/plants/mts850-damper.ini", "heartbeat", 0xa24a8b5b851cfe05ull, 648u },
     { "hil/plants/mts850-damper.ini", "stop", 0xf9dc4621497a2fdbull, 814u },
     { "hil/plants/mts850-damper.ini", "valve", 0x90beeae12014c158ull, 1151u },
-    { "hil/plants/mts850-damper.ini", "params", 0x1cebed3808056432ull, 51u },
+    { "hil/plants/mts850-damper.ini", "params", 0x1438db932818e999ull, 52u },
     { "hil/plants/mts850-damper.ini", "force", 0x8232fd8261890266ull, 1151u },

@@ -220,6 +220,18 @@ static void test_axes_and_their_parameters(void **state)
                      RIG_PARAM_OUT_OF_RANGE);
     assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 0).result,
                      RIG_PARAM_OUT_OF_RANGE);
+    /* its weights, per axis, for a host's check of a drive (1e-6) */
+    {
+        static const int32_t w[4] = { 1000000, -1000000, -1000000, 1000000 };
+        unsigned x;
+        for (x = 0u; x < 4u; ++x) {
+            a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_WARP_WEIGHT, (uint8_t)x, 0);
+            assert_int_equal(a.result, RIG_PARAM_OK);
+            assert_int_equal(a.warp_weight, w[x]);
+        }
+        assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_WARP_WEIGHT, 0u, 0).result,
+                         RIG_PARAM_READ_ONLY);
+    }
     a = param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 12500);
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(a.limit_warp, 12500);

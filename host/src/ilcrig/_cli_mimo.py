@@ -207,8 +207,17 @@ def _identify_rig(args: argparse.Namespace, say: Callable[[str], None], open_rig
             u, stim = multiaxis.identification_drives(axes, rate, period_s=period)
             inputs = multiaxis.rig_inputs(axes)
             args.period = period
+        limits = multiaxis.rig_limits(rig, inputs)
+        if file_u is None:  # the built-in multisines keep 20 % from the rig's warp limit
+            u, scale = multiaxis.within_differential(u, limits)
+            if scale < 1.0:
+                stim["rms_mm"] *= scale
+                say(
+                    f"identify: the multisines at {scale:.2f} of their level "
+                    f"({stim['rms_mm']:.2f} mm rms), within 80 % of the rig's warp limit"
+                )
         try:
-            multiaxis.rig_limits(rig, inputs).check(u, rate)
+            limits.check(u, rate)
         except LimitError as exc:
             raise DataFileError(source, str(exc)) from None
         outputs = multiaxis.rig_outputs(axes, measure)

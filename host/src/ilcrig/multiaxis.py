@@ -61,6 +61,7 @@ __all__ = [
     "rig_plant",
     "run_correction",
     "run_per_channel",
+    "within_differential",
 ]
 
 #: Built-in identification: lines over this band, Hz ...
@@ -824,12 +825,64 @@ def rig_limits(rig: Any, names: Sequence[str] = ()) -> mimo.DriveLimits:
     -------
     ilcrig.mimo.DriveLimits
         One :class:`ilcrig.limits.Limits` per axis
-        (:func:`ilcrig.workflow.rig_limits` of that axis).
+        (:func:`ilcrig.workflow.rig_limits` of that axis), and the target's
+        warp limit as a :class:`ilcrig.mimo.Differential` ``"warp"`` when it
+        has one (2 axes or more: LIMIT_WARP > 0 on the axes' WARP_WEIGHT),
+        less the rounding of the drive on the wire (half a ``RIG_DRIVE`` LSB
+        per axis, times its weight), so that a drive within it is within the
+        target's.
     """
-    from ilcrig import workflow
+    from ilcrig import protocol, workflow
 
     axes = _rig_axes(rig, "read_param")
+    warp: tuple[mimo.Differential, ...] = ()
+    if axes > 1:
+        warp_mm = float(rig.read_param("LIMIT_WARP"))
+        w = tuple(float(rig.read_param("WARP_WEIGHT", axis=a)) for a in range(1, axes + 1))
+        if warp_mm > 0 and any(w):
+            drive = protocol.load_database().get_message_by_name("RIG_DRIVE")
+            half_lsb_mm = 0.5 * float(drive.get_signal_by_name("SAMPLE0").scale)
+            warp = (mimo.Differential("warp", w, warp_mm - half_lsb_mm * sum(map(abs, w))),)
     return mimo.DriveLimits(
         tuple(workflow.rig_limits(rig, a) for a in range(1, axes + 1)),
+        differential=warp,
         names=tuple(names) or rig_inputs(axes),
     )
+
+
+def within_differential(
+    drive: ArrayLike, limits: mimo.DriveLimits, share: float = 0.8
+) -> tuple[NDArray[np.float64], float]:
+    """A drive scaled down, if need be, so that every combination limit keeps a margin.
+
+    For a built-in stimulus (its level is ours to choose), not for a user's
+    drive (that is checked and refused).
+
+    Parameters
+    ----------
+    drive : array_like, shape (n, n_u)
+        mm.
+    limits : ilcrig.mimo.DriveLimits
+        Its ``differential`` limits are used (e.g. a four-poster's warp).
+    share : float, optional
+        The part of each bound the scaled drive may reach, default 0.8.
+
+    Returns
+    -------
+    drive : ndarray, shape (n, n_u)
+        mm; `drive` itself when it is within.
+    scale : float
+        The factor applied, in (0, 1].
+    """
+    if not isinstance(limits, mimo.DriveLimits):
+        raise InputTypeError(f"limits must be a DriveLimits, got {type(limits).__name__}")
+    u = _checks.real_array(drive, "drive")
+    if u.ndim != 2:
+        raise InputError(f"drive must be 2-D (n, n_u), got shape {u.shape}")
+    share = _checks.positive(share, "share")
+    scale = 1.0
+    for d in limits.differential:
+        peak = float(np.max(np.abs(u @ np.asarray(d.weights)), initial=0.0))
+        if peak > share * d.max_mm:
+            scale = min(scale, share * d.max_mm / peak)
+    return (u * scale if scale < 1.0 else u), scale
