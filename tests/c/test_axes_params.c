@@ -100,7 +100,7 @@ static void test_four_poster_is_the_hand_built_car(void **state)
     /* the twist fl + rr - fr - rl within 20 mm */
     const int32_t w[4] = { 1 << 24, -(1 << 24), -(1 << 24), 1 << 24 };
     assert_memory_equal(c.warp_w_q24, w, sizeof w);
-    assert_int_equal(c.warp_max_q16, 20 * 65536);
+    assert_int_equal(c.warp_max_q16, 50 * 65536);
 }
 
 static void test_two_poster_is_the_hand_built_beam(void **state)

@@ -173,10 +173,10 @@ def test_multi_axis_refusals(tmp_path):
     p = run(["--plant", str(FOUR_POSTER)], drive())
     assert p.returncode == 2 and p.stdout == ""
     assert "with 4 drive columns (one per axis), got 1" in p.stderr
-    # the warp limit (20 mm on weights 1, -1, -1, 1): corners 1 and 2 apart by 21 mm
-    x = np.zeros((30, 4))
-    x[:, 0] = np.minimum(np.arange(30) * 1.0, 10.5)
+    # the warp limit (50 mm on weights 1, -1, -1, 1): corners 1 and 2 apart by 51 mm
+    x = np.zeros((40, 4))
+    x[:, 0] = np.minimum(np.arange(40) * 1.0, 25.5)
     x[:, 1] = -x[:, 0]
     p = run(["--plant", str(FOUR_POSTER)], drive_axes(x))
     assert p.returncode == 2 and p.stdout == ""
-    assert "a warp of 21 mm between the axes is beyond the limit +-20 mm" in p.stderr
+    assert "a warp of 51 mm between the axes is beyond the limit +-50 mm" in p.stderr

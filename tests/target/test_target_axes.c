@@ -213,10 +213,10 @@ static void test_axes_and_their_parameters(void **state)
     assert_int_equal(a.result, RIG_PARAM_OK);
     assert_int_equal(f->t.ac.axis[1].limits.stroke_mm_q16, MM(100));
     assert_int_equal(f->t.ac.axis[0].limits.stroke_mm_q16, MM(250));
-    /* the warp limit: the plant file's 20 mm, tightened, never loosened nor off */
+    /* the warp limit: the plant file's 50 mm, tightened, never loosened nor off */
     a = param(f, RIG_PARAM_OP_READ, RIG_PARAM_LIMIT_WARP, 0u, 0);
-    assert_int_equal(a.limit_warp, 20000);
-    assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 20001).result,
+    assert_int_equal(a.limit_warp, 50000);
+    assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 50001).result,
                      RIG_PARAM_OUT_OF_RANGE);
     assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 0).result,
                      RIG_PARAM_OUT_OF_RANGE);
@@ -443,6 +443,9 @@ static void test_the_warp_limit(void **state)
     uint32_t k;
     int32_t s[N_MAX];
     unsigned a;
+    /* tightened from the plant file's 50 mm */
+    assert_int_equal(param(f, RIG_PARAM_OP_WRITE, RIG_PARAM_LIMIT_WARP, 0u, 20000).result,
+                     RIG_PARAM_OK);
     start_play(f, 1000u, twist_q16);
     for (k = 0u; k < 1000u && rig_target_state(&f->t) == RIG_STATE_RUNNING; ++k) {
         tick(f);

@@ -60,6 +60,18 @@ static int hold_cpu_awake(const char *prog)
     return 0;
 }
 
+int rig_rt_pin_here(void)
+{
+    const int cpu = sched_getcpu();
+    cpu_set_t set;
+    if (cpu < 0) {
+        return -1;
+    }
+    CPU_ZERO(&set);
+    CPU_SET((size_t)cpu, &set);
+    return (sched_setaffinity(0, sizeof set, &set) == 0) ? cpu : -1;
+}
+
 void rig_rt_setup(const char *prog, int priority, int cpu, rig_rt_report_t *out)
 {
     out->priority = 0;

@@ -38,4 +38,11 @@ typedef struct rig_rt_report {
  * *out with what is in effect. */
 void rig_rt_setup(const char *prog, int priority, int cpu, rig_rt_report_t *out);
 
+/* Pins the calling thread to the CPU it runs on: the CPU, or -1 when it
+ * cannot. Free-run uses it so that every frame it sends takes the same
+ * CPU's receive backlog in the kernel: on vcan a sender that moves between
+ * CPUs can have its frames delivered out of order (seen: a response frame
+ * 29 SEQs late, four axes in the test VM). */
+int rig_rt_pin_here(void);
+
 #endif /* RIG_RT_H */

@@ -365,6 +365,8 @@ int main(int argc, char **argv)
 
     if (!free_run) {
         rig_rt_setup("rigtarget", (int)rt_priority, (int)cpu, &rt);
+    } else {
+        (void)rig_rt_pin_here(); /* its frames in order through the kernel (rig_rt.h) */
     }
     {
         const rig_busload_cfg_t bl = { coeffs.axis[0].rate_hz, coeffs.n, 0u, 0u, 0u };
