@@ -9,7 +9,9 @@ car, 500 Hz, node 4), the host's CLI in-process as a user runs it.
   spindle channel at 99 % or more by rig 3.
 * A fault on one axis mid-play (axis 2's drive stream skips a frame): the
   target faults with DRIVE_SEQUENCE naming axis 2, and all four platens ramp
-  to a hold together (per-axis deceleration limits make the ramp 0.1 s long).
+  to a hold together (per-axis deceleration limits make the ramp 0.1 s long):
+  each platen's stopping distance is its speed times one common time, and
+  they come to rest within 40 ms of each other (their position loops' lag).
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ def _play_to_a_fault(host: Host, n: int) -> None:
         if seq % 64 == 63:
             time.sleep(0.005)  # the VM's vcan queue
     host.command("START", n + 1000)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 8
     while not all(n // 2 - 1 in host.streams.get(host.axis_message("RIG_RESPONSE", a + 1), {})
                   for a in range(4)):
         assert time.monotonic() < deadline, "the preloaded drive did not play"
@@ -100,10 +102,11 @@ def test_a_fault_on_one_axis_ramps_all_four_to_a_hold_together(four_poster):
     host = Host("vcan0", node=NODE, axes=4)
     try:
         host.start_heartbeat()
-        st = host.wait_status(lambda d: True, fresh=False)
-        if STATES[st["STATE"]] in ("DONE", "FAULT"):
-            host.command("RESET")
-            host.wait_state("IDLE")
+        host.command("RESET")  # a new session: RESET resynchronises every counter (PROTOCOL.md)
+        host.wait_state("IDLE")
+        # the play holds its stream until the preload has played: a free-run target
+        # takes an empty buffer for an underrun after max(2 s, the heartbeat timeout)
+        assert host.param("WRITE", "HEARTBEAT_TIMEOUT", 10_000)["RESULT"] == 0
         for a, accel in enumerate((100, 400, 250, 1000)):  # mm/s^2: axis 1 leads, T = 0.1 s
             ack = host.param("WRITE", "LIMIT_ACCELERATION", accel, axis=a + 1)
             assert ack["RESULT"] == 0 and ack["AXIS"] == a, ack
@@ -116,28 +119,36 @@ def test_a_fault_on_one_axis_ramps_all_four_to_a_hold_together(four_poster):
         pos = [host.stream_samples(host.axis_message("RIG_RESPONSE", a + 1)) for a in range(4)]
         m = min(len(p) for p in pos)
         pos = np.array([p[:m] for p in pos]).T  # (ticks, 4), mm
-        assert m > fault + 100, m  # the drive up to the fault, the ramp and the hold
+        assert m >= fault + 100, m  # the drive up to the fault, the ramp (0.1 s) and its 0.1 s hold
         # before the fault every platen moves at its own velocity
         v = (pos[fault - 20] - pos[fault - 120]) / 100
         np.testing.assert_allclose(v, (0.02, 0.01, -0.01, 0.01), atol=0.002)
-        # the hold: still over the last 40 ms
-        hold = pos[-20:]
-        assert np.all(np.ptp(hold, axis=0) < 0.02), np.ptp(hold, axis=0)
-        # each platen's stop: the first tick after the fault from which it stays
-        # within 0.02 mm of its hold
-        near = np.abs(pos[fault:] - hold.mean(axis=0)) < 0.02
-        stop = [fault + int(np.max(np.nonzero(~near[:, a])[0], initial=-1)) + 1
-                for a in range(4)]
-        # the stopping distances of a ramp of T = 50 ticks from each last step, s0 T / 2
-        dist = hold.mean(axis=0) - pos[fault]
-        print(f"fault at tick {fault}; stops at {stop} (ticks), stopping distances "
-              f"{np.round(dist, 3)} mm")
-        assert max(stop) - min(stop) <= 10, stop  # together, within 20 ms
-        assert min(stop) > fault + 20, stop  # a ramp, not a jump
-        np.testing.assert_allclose(dist, (0.5, 0.25, -0.25, 0.25), atol=0.08)
+        # each platen's speed (over 20 ms) from its own before the fault to a hold:
+        # the tick from which it stays below a fifth of it, after the ramp's 50
+        v0 = np.array((0.02, 0.01, -0.01, 0.01))
+        speed = np.abs(pos[10:] - pos[:-10]) / 10  # mm a sample, centred 5 ticks later
+        slow = speed[fault - 5:] < 0.2 * np.abs(v0)
+        stop = [fault + int(np.max(np.nonzero(~slow[:, a])[0], initial=-1)) + 1 for a in range(4)]
+        dist = pos[-1] - pos[fault]
+        print(f"fault at tick {fault}; each platen below a fifth of its speed from ticks {stop}; "
+              f"stopping distances {np.round(dist, 3)} mm (references: 0.5 0.25 -0.25 0.25); "
+              f"speeds at the end {np.round(speed[-1] / np.abs(v0), 2)} of their own")
+        # the references stop in one tick (test_target_axes); the platens follow
+        # through their position loops (about 80 ms), so within 40 ms of each other
+        assert max(stop) - min(stop) <= 20, stop
+        assert min(stop) > fault + 25, stop  # a ramp of 0.1 s, not a jump
+        assert max(stop) < len(pos) - 10, stop  # and held to the end
+        # time-scaled: every axis stops over the same time, so its stopping distance
+        # is its own speed times one common time (alone, each at its own deceleration
+        # limit, they would be 0.5 / 0.031 / -0.05 / 0.0125 mm)
+        t_stop = dist / v0
+        print(f"stopping distance / speed: {np.round(t_stop, 1)} ticks")
+        assert np.ptp(t_stop) < 0.1 * np.mean(t_stop), t_stop
+        assert 25 < np.mean(t_stop) < 60, t_stop
         host.command("RESET")
         host.wait_state("IDLE")
     finally:
+        host.param("WRITE", "HEARTBEAT_TIMEOUT", 100)
         for a in range(4):
             host.param("WRITE", "LIMIT_ACCELERATION", 10_000_000, axis=a + 1)
         host.close()
