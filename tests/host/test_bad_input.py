@@ -318,7 +318,7 @@ CASES = [
     C(["correct", "two.csv", "--model", "m_mimo_noh.json", "--offline", "-o", "o.csv"], r"m_mimo_noh\.json: MIMO model lacks key 'h_re'", id="mimo-correct-model-key"),
     C(["correct", "two.csv", "--model", "model.json", "--offline", "--signal", "a", "--signal", "b", "-o", "o.csv"], r"--signal is given 2 times; model\.json is a single-axis model", id="mimo-correct-siso-two-signals"),
     C(["correct", "ref.csv", "--model", "model.json", "--offline", "--axes", "2", "-o", "o.csv"], r"model\.json: is a single-axis model; --axes says 2", id="mimo-correct-siso-axes"),
-    C(["play", "two.csv", "--signal", "a", "--signal", "b", "-o", "o.csv", *BUS], r"--signal is given 2 times; the target is single-axis", id="mimo-play-two-signals"),
+    C(["play", "two.csv", "--signal", "a", "--signal", "b", "-o", "o.csv", *BUS], r"--signal is given 2 times; ilcrig play plays one axis \(N axes: identify --axes, correct\)", id="mimo-play-two-signals"),
     # ---------------------------------------------------------------- iterate (the file-based rig loop)
     C(["iterate", "--dir", "itrun", "--response", "it_short.csv"], r"it_short\.csv: .*900 samples.*1000", id="iterate-response-wrong-length"),
     C(["iterate", "--dir", "itrun", "--response", "it_rate.csv"], r"it_rate\.csv: .*1001\.7 Hz.*no ratio", id="iterate-response-wrong-rate"),

@@ -265,7 +265,12 @@ def cmd_play(args: argparse.Namespace) -> int:
     from ilcrig import _files, io, workflow
 
     _outputs(("-o", args.output, "file", SIGNAL_OUT, "a signal"), inputs=[args.drive])
-    drive = _read_mm(args.drive, _single(args.signal, "--signal", "the target is single-axis"))
+    drive = _read_mm(
+        args.drive,
+        _single(
+            args.signal, "--signal", "ilcrig play plays one axis (N axes: identify --axes, correct)"
+        ),
+    )
     with _open_rig(args) as (rig, _):
         io.check_rate(args.drive, drive, rig.rate_hz)
         _within_limits(args.drive, workflow.rig_limits(rig), drive.samples, rig.rate_hz)
