@@ -18,7 +18,8 @@ on the reference plant the shorter play corrects as well; scaled, as ``identify
 --axes`` does, within 80 % of the rig's warp limit), and the road and pink
 spindle-acceleration targets (:func:`ilcrig._fourposter.targets`) are
 corrected twice, 3 model iterations then rig 0 .. rig 3: by MIMO ILC and by
-per-channel single-axis ILC, with the same plays. Each target is played at the
+per-channel single-axis ILC, with the same plays (per-channel adds about 50 s
+to the part's 2.5 min in the VM, so both run). Each target is played at the
 level whose drive, corrected on the model, twists the platens within 80 % of
 the rig's warp limit (``LIMIT_WARP``, four-poster.ini's ``limits.warp_mm``):
 at full level the road's drive twists them about 55 mm and the pink's about
