@@ -4,36 +4,63 @@
  *              b fixes the CRC so that deeper paths are reached, bit 6 forces a
  *              host->target id of node 1;
  *              2: a tick; 3: a poll after (next byte * 997) us.
- * After every operation the invariants must hold: a legal state, the valve
- * command within the hard limit, the actuator within the plant stroke, the
- * reference within the software stroke, the buffer count within capacity. */
+ * Bit 1 of the first byte picks the four-poster (hil/plants/four-poster.ini:
+ * four axes, the coupled car, the warp limit; bit 6 then also picks the axis
+ * of a drive frame) instead of the default single-axis rig.
+ * After every operation the invariants must hold, on every axis: a legal
+ * state, the valve command within the hard limit, the actuator within the
+ * plant stroke, the reference within the software stroke, the buffer count
+ * within capacity, the software limits within the plant file's; and while
+ * running (not ramping), the references' warp within its limit (rig_warp.h's
+ * rounding, 17 LSB at most). */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fake_port.h"
 #include "rig_crc8.h"
+#include "rig_warp.h"
 
 static rig_target_t g_t;
 static fake_port_t g_port;
 static rig_coeffs_t g_coeffs;
+static rig_params_t g_four_params;
+static rig_axes_coeffs_t g_four;
 static int g_ready;
 
 static void check(const rig_target_t *t)
 {
-    int32_t half_plant = t->ac.axis[0].act.half_stroke_q16; /* the end stops */
-    int32_t half_soft = t->ac.axis[0].limits.half_stroke_mm_q16;
+    unsigned a;
+    int32_t ref[RIG_MAX_AXES];
     if ((unsigned)t->state > (unsigned)RIG_STATE_FAULT)
         abort();
-    const rig_loop_out_t *o = &t->out.axis[0];
-    if (o->valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 || o->valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
+    for (a = 0u; a < rig_target_axes(t); ++a) {
+        const rig_coeffs_t *c = &t->ac.axis[a];
+        const int32_t half_plant = c->act.half_stroke_q16; /* the end stops */
+        const int32_t half_soft = c->limits.half_stroke_mm_q16;
+        const rig_loop_out_t *o = &t->out.axis[a];
+        if (o->valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 || o->valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
+            abort();
+        if (o->true_pos_mm_q16 > half_plant + 65536 || o->true_pos_mm_q16 < -half_plant - 65536)
+            abort();
+        if (t->ax[a].ref_q16 > half_soft || t->ax[a].ref_q16 < -half_soft)
+            abort();
+        if (t->ax[a].count > RIG_TARGET_BUFFER_SAMPLES)
+            abort();
+        if (c->limits.stroke_mm_q16 > c->plant_limits.stroke_mm_q16 ||
+            c->limits.velocity_mm_s_q16 > c->plant_limits.velocity_mm_s_q16 ||
+            c->limits.accel_mm_s2 > c->plant_limits.accel_mm_s2)
+            abort();
+        ref[a] = t->ax[a].ref_q16;
+    }
+    if (t->ac.warp_max_q16 > t->plant_warp_max_q16)
         abort();
-    if (o->true_pos_mm_q16 > half_plant + 65536 || o->true_pos_mm_q16 < -half_plant - 65536)
-        abort();
-    if (t->ax[0].ref_q16 > half_soft || t->ax[0].ref_q16 < -half_soft)
-        abort();
-    if (t->ax[0].count > RIG_TARGET_BUFFER_SAMPLES)
-        abort();
+    if ((rig_target_axes(t) > 1u) && (t->ac.warp_max_q16 > 0) && !t->ramping &&
+        (t->state == RIG_STATE_RUNNING)) {
+        const int64_t w = rig_warp_q16(t->ac.warp_w_q24, ref, rig_target_axes(t));
+        if (w > (int64_t)t->ac.warp_max_q16 + 17 || w < -(int64_t)t->ac.warp_max_q16 - 17)
+            abort();
+    }
     if (t->ramping && !(t->state == RIG_STATE_FAULT || t->state == RIG_STATE_DONE))
         abort();
 }
@@ -46,15 +73,24 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rig_port_t port = { &fake_vtable, &g_port };
     uint32_t now = 0u;
     size_t i = 0u;
+    int four;
     if (!g_ready) {
+        char err[RIG_PARAMS_ERR_LEN];
         if (fake_default_coeffs(&g_coeffs) != 0)
+            abort();
+        if ((rig_params_load(&g_four_params, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err,
+                             sizeof err) != 0) ||
+            (rig_params_to_target(&g_four_params, &g_four, err, sizeof err) != 0))
             abort();
         g_ready = 1;
     }
     g_port.n = 0u;
     g_port.set_rate_ok = 1;
     cfg.free_run = (size > 0u) && (data[0] & 1u);
-    if (fake_init_one(&g_t, &cfg, &g_coeffs, &port, now) != RIG_TARGET_OK)
+    four = (size > 0u) && (data[0] & 2u);
+    g_port.plant = four ? &g_four_params : NULL;
+    if ((four ? rig_target_init(&g_t, &cfg, &g_four, &port, now)
+              : fake_init_one(&g_t, &cfg, &g_coeffs, &port, now)) != RIG_TARGET_OK)
         abort();
     while (i < size) {
         uint8_t b = data[i++];
@@ -68,8 +104,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (i + 2u > size)
                 return 0;
             if (b & 0x40u) {
-                id = rig_proto_id(rx[data[i] % 4u], 1u);
-                len = rig_proto_dlc(rx[data[i] % 4u]);
+                const rig_msg_t m = rx[data[i] % 4u];
+                const uint8_t axis = (m == RIG_MSG_DRIVE) ? (uint8_t)((data[i] >> 2) % 4u) : 0u;
+                id = rig_proto_id_axis(m, four ? axis : 0u, 1u);
+                len = rig_proto_dlc(m);
             } else {
                 id = ((uint32_t)data[i] << 3) & 0x7FFu;
                 id |= data[i + 1u] & 7u;

@@ -64,11 +64,14 @@ file(GLOB RIG_FUZZ_SOURCES ${CMAKE_SOURCE_DIR}/firmware/core/*.c
 set(RIG_FUZZ_BIN ${CMAKE_BINARY_DIR}/fuzz_frames)
 add_custom_command(OUTPUT ${RIG_FUZZ_BIN}
   COMMAND ${RIG_CLANG} ${RIG_FUZZ_FLAGS} -std=c99 -D_POSIX_C_SOURCE=200809L
+          "-DILCRIG_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\""
           -I${CMAKE_SOURCE_DIR}/firmware/core -I${CMAKE_SOURCE_DIR}/firmware/generated
           -I${CMAKE_SOURCE_DIR}/firmware/ports/common
           ${TT_DIR}/fuzz_frames.c ${RIG_FUZZ_SOURCES} -lm -o ${RIG_FUZZ_BIN}
   DEPENDS ${TT_DIR}/fuzz_frames.c ${TT_DIR}/fake_port.h ${RIG_FUZZ_SOURCES} ${RIG_CORE_HEADERS}
-  COMMENT "libFuzzer harness of the target frame handler")
+          ${CMAKE_SOURCE_DIR}/hil/plants/four-poster.ini
+  COMMENT "libFuzzer harness of the target frame handler"
+  VERBATIM)
 add_custom_target(fuzz_frames_bin ALL DEPENDS ${RIG_FUZZ_BIN})
 add_test(NAME target_fuzz_frames
          COMMAND ${RIG_FUZZ_BIN} -runs=200000 -max_len=512 -seed=1 -print_final_stats=1)
