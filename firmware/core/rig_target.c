@@ -335,9 +335,10 @@ void rig_target_tick(rig_target_t *t, uint32_t now_us, uint32_t late_us)
 #endif
     ++t->consumed;
     rig_target_step_loop(t, s);
-    if ((n > 1u) && ((bits & RIG_FAULT_STROKE_LIMIT) != 0u)) {
+    if ((bits & RIG_FAULT_STROKE_LIMIT) != 0u) {
         /* an axis held at its stroke: every axis holds in this tick, as
-         * at a stroke in the ramp (rig_ramp.h), so none keeps moving */
+         * at a stroke in the ramp (rig_ramp.h), so none keeps moving (one
+         * axis: the ramp would clamp its first step back onto the stroke) */
         for (a = 0u; a < n; ++a) {
             t->ax[a].prev_ref_q16 = t->ax[a].ref_q16;
         }

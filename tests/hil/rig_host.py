@@ -131,10 +131,11 @@ class Host:
         self.lock = threading.Lock()
         self.frames: list[tuple[str, dict, can.Message]] = []
         self.status: dict | None = None
-        self.responses: dict[int, tuple[float, float]] = {}
-        self.response_order: list[int] = []
         #: every axis's response and remote-sensor stream: name -> SEQ -> its two samples
-        self.streams: dict[str, dict[int, tuple[float, float]]] = {}
+        self.streams: dict[str, dict[int, tuple[float, float]]] = {"RIG_RESPONSE": {}}
+        #: axis 1's responses (the streams' RIG_RESPONSE entry), and their SEQs as they came
+        self.responses = self.streams["RIG_RESPONSE"]
+        self.response_order: list[int] = []
         self.bad_crc_rx = 0
         self._hb = None
         self._stop = threading.Event()
@@ -174,7 +175,6 @@ class Host:
                     self.status = d
                 elif msg.name == "RIG_RESPONSE":
                     self.response_order.append(d["SEQ"])
-                    self.responses[d["SEQ"]] = (d["POSITION0"], d["POSITION1"])
                 if msg.name.startswith(("RIG_RESPONSE", "RIG_ACCEL")):
                     v = [d[k] for k in d if k not in ("CRC", "COUNTER", "SEQ")]
                     self.streams.setdefault(msg.name, {})[d["SEQ"]] = (v[0], v[1])
