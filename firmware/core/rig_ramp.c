@@ -156,6 +156,7 @@ void rig_ramp_tick(rig_target_t *t)
         if (t->settle_ticks >= settle) {
             t->ramping = false;
             rig_target_flush(t);
+            rig_target_send_status_frame(t); /* RAMPING 0: the rig is at rest */
         }
     }
 }

@@ -42,6 +42,24 @@ void rig_target_tx(rig_target_t *t, rig_msg_t msg, const uint8_t *buf, int len)
     rig_target_tx_id(t, rig_proto_id(msg, t->cfg.node), buf, len);
 }
 
+void rig_target_send_status_frame(rig_target_t *t)
+{
+    uint8_t buf[8];
+    rig_proto_status_t st;
+    st.counter = rig_target_next_counter(t, RIG_MSG_STATUS);
+    st.state = (uint8_t)t->state;
+    st.faults = t->faults;
+    st.free_samples = (uint16_t)rig_target_free(t);
+    st.ramping = (uint8_t)(t->ramping ? 1u : 0u);
+    st.fault_axis = t->fault_axis;
+    st.tick = t->tick;
+    rig_target_tx(t, RIG_MSG_STATUS, buf,
+                  rig_proto_encode_status(rig_proto_id(RIG_MSG_STATUS, t->cfg.node), &st, buf));
+}
+
+/* A change of STATE: the port is told, and a RIG_STATUS goes out at once
+ * (PROTOCOL.md "RIG_STATUS"), without its counter pages and outside the
+ * 50 ms period, which goes on as it was. */
 static void rig_target_set_state(rig_target_t *t, rig_state_t s)
 {
     if (t->state != s) {
@@ -49,13 +67,13 @@ static void rig_target_set_state(rig_target_t *t, rig_state_t s)
         if (t->port.vt->on_state != NULL) {
             t->port.vt->on_state(t->port.ctx, (unsigned)s, t->faults);
         }
+        rig_target_send_status_frame(t);
     }
 }
 
 static void rig_target_send_status(rig_target_t *t)
 {
     uint8_t buf[8];
-    rig_proto_status_t st;
     rig_proto_counters_t c;
     const rig_target_counters_t *n = &t->cnt;
     const uint32_t pages[RIG_PROTO_COUNTER_PAGES_AXES][3] = {
@@ -70,15 +88,7 @@ static void rig_target_send_status(rig_target_t *t)
     const uint8_t n_pages =
         (RIG_TARGET_N(t) > 1u) ? RIG_PROTO_COUNTER_PAGES_AXES : RIG_PROTO_COUNTER_PAGES;
     uint8_t p;
-    st.counter = rig_target_next_counter(t, RIG_MSG_STATUS);
-    st.state = (uint8_t)t->state;
-    st.faults = t->faults;
-    st.free_samples = (uint16_t)rig_target_free(t);
-    st.ramping = (uint8_t)(t->ramping ? 1u : 0u);
-    st.fault_axis = t->fault_axis;
-    st.tick = t->tick;
-    rig_target_tx(t, RIG_MSG_STATUS, buf,
-                  rig_proto_encode_status(rig_proto_id(RIG_MSG_STATUS, t->cfg.node), &st, buf));
+    rig_target_send_status_frame(t);
     for (p = 0u; p < n_pages; ++p) {
         c.counter = rig_target_next_counter(t, RIG_MSG_COUNTERS);
         c.page = p;

@@ -19,6 +19,9 @@ void rig_target_tx(rig_target_t *t, rig_msg_t msg, const uint8_t *buf, int len);
 /* Runs one tick of every axis at references ref_q16[axis] and pairs its
  * response samples. */
 void rig_target_step_loop(rig_target_t *t, const int32_t ref_q16[]);
+/* Sends one RIG_STATUS frame now (no counter pages): on a change of STATE
+ * or the end of the safe ramp. */
+void rig_target_send_status_frame(rig_target_t *t);
 /* Sends the last, half-filled response frame, if any. */
 void rig_target_flush(rig_target_t *t);
 /* 1 when ac's axes at `rate_hz` with these streams (`valve` axes streaming

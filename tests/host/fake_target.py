@@ -370,22 +370,31 @@ class FakeTarget(threading.Thread):
         if inj.get("dup") == seq:
             self.send(name, frame)
 
+    def _send_status(self):
+        free = min(self.capacity - len(b) for b in self.bufs)
+        self.send("RIG_STATUS", {"STATE": self.state, "FAULTS": self.faults,
+                                 "FREE_SAMPLES": max(0, free),
+                                 "RAMPING": 0, "FAULT_AXIS": self.fault_axis,
+                                 "TICK": self.tick & 0xFFFFFF})
+        self.status_state = self.state
+
     def run(self):
         next_status = 0.0
+        self.status_state = self.state
         while not self.stop_evt.is_set():
             msg = self.bus.recv(timeout=0.005)
             while msg is not None:
                 self._handle(msg)
                 msg = self.bus.recv(timeout=0)
             self._run_ticks()
+            # as rigtarget: a status at once on a change of state (unless a
+            # test injects the periodic statuses of an older target)
+            if self.state != self.status_state and not self.inject.get("periodic_status_only"):
+                self._send_status()
             now = time.monotonic()
             if now >= next_status:
                 next_status = now + 0.05
-                free = min(self.capacity - len(b) for b in self.bufs)
-                self.send("RIG_STATUS", {"STATE": self.state, "FAULTS": self.faults,
-                                         "FREE_SAMPLES": max(0, free),
-                                         "RAMPING": 0, "FAULT_AXIS": self.fault_axis,
-                                         "TICK": self.tick & 0xFFFFFF})
+                self._send_status()
                 pages = COUNTER_PAGES_AXES if self.axes > 1 else COUNTER_PAGES
                 counters = {**self.counters, "FAULTS_EXT": self.faults_ext}
                 for page, names in sorted(pages.items()):

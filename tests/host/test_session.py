@@ -122,6 +122,31 @@ def test_play_with_force_refusals(channel):
         tgt.close()
 
 
+@pytest.mark.parametrize("periodic_only", [False, True])
+def test_plays_with_and_without_a_status_on_each_change(channel, periodic_only):
+    """A target that sends its status only every 50 ms (no status at once on a
+    change of state, as before issue 16) plays the same; a FAULT left by a play
+    is RESET before the next one (the last status is no IDLE to trust)."""
+    inject = {"periodic_status_only": True} if periodic_only else {}
+    tgt = FakeTarget(channel, inject=inject)
+    tgt.start()
+    try:
+        with _open(channel) as rig:
+            u = 10 * np.sin(np.arange(3000) / 50.0)
+            for _ in range(2):
+                np.testing.assert_allclose(rig.play(u), _expected(u), atol=1e-9)
+            tgt.inject["fault"] = 100
+            with pytest.raises(TargetFaultError):
+                rig.play(u)
+            assert rig.state == session.State.FAULT
+            del tgt.inject["fault"]
+            np.testing.assert_allclose(rig.play(u), _expected(u), atol=1e-9)
+        assert tgt.errors == []
+        assert tgt.state == 0
+    finally:
+        tgt.close()
+
+
 def test_node_offset(channel):
     tgt = FakeTarget(channel, node=3)
     tgt.start()

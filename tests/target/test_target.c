@@ -839,8 +839,15 @@ static void test_force_stream(void **state)
         if (f->port.n == before) {
             continue;
         }
-        /* a pair went out: RIG_RESPONSE, then RIG_FORCE of the same SEQ */
-        assert_int_equal(f->port.n, before + 2u);
+        /* a pair went out: RIG_RESPONSE, then RIG_FORCE of the same SEQ;
+         * after the last, the RIG_STATUS of the change to DONE */
+        if (f->t.state == RIG_STATE_DONE) {
+            assert_int_equal(f->port.n, before + 3u);
+            assert_int_equal(f->port.frames[(before + 2u) % FAKE_MAX_FRAMES].id,
+                             RIG_CAN_RIG_STATUS_FRAME_ID);
+        } else {
+            assert_int_equal(f->port.n, before + 2u);
+        }
         fr = &f->port.frames[(before + 1u) % FAKE_MAX_FRAMES];
         assert_int_equal(fr->id, RIG_CAN_RIG_FORCE_FRAME_ID);
         assert_int_equal(fr->len, RIG_CAN_RIG_FORCE_LENGTH);
@@ -886,6 +893,80 @@ static void test_status_period_and_content(void **state)
     assert_int_equal(rig_can_rig_status_unpack(&st, fr->data, fr->len), 0);
     assert_int_equal(st.state, RIG_STATE_IDLE);
     assert_int_equal(st.free_samples, RIG_TARGET_BUFFER_SAMPLES);
+}
+
+/* The last frame sent must be a RIG_STATUS (its CRC right) showing `state`
+ * and `ramping`, and it must come without counter pages. */
+static void assert_status_now(const fx_t *f, uint32_t before, uint8_t state, uint8_t ramping)
+{
+    const fake_frame_t *fr;
+    struct rig_can_rig_status_t st;
+    assert_true(f->port.n > before);
+    fr = &f->port.frames[(f->port.n - 1u) % FAKE_MAX_FRAMES];
+    assert_int_equal(fr->id, RIG_CAN_RIG_STATUS_FRAME_ID);
+    assert_int_equal(rig_crc8_frame(fr->id, fr->data, fr->len), fr->data[0]);
+    assert_int_equal(rig_can_rig_status_unpack(&st, fr->data, fr->len), 0);
+    assert_int_equal(st.state, state);
+    assert_int_equal(st.ramping, ramping);
+}
+
+/* A RIG_STATUS goes out at once on every change of STATE (ARM, START, the
+ * drive's end, STOP; a fault) and at the end of the safe ramp, without waiting
+ * for the 50 ms period and without its counter pages; a command that changes
+ * nothing sends none, and the period goes on as before. */
+static void test_status_at_once_on_each_change(void **state)
+{
+    fx_t *f = *state;
+    uint32_t before, k, t0;
+    f->now += 1000u;
+    t0 = f->now;
+    rig_target_poll(&f->t, f->now); /* the first periodic status and pages */
+    f->now += 10000u;
+    before = f->port.n;
+    assert_int_equal(cmd(f, RIG_CMD_ARM, 0u), RIG_TARGET_OK);
+    assert_int_equal(f->port.n, before + 1u);
+    assert_status_now(f, before, RIG_STATE_ARMED, 0u);
+    /* the period is where it was: the next periodic status is due 50 ms
+     * after the first, not after the ARMED one */
+    f->now = t0 + RIG_TARGET_STATUS_PERIOD_US - 1u;
+    rig_target_poll(&f->t, f->now);
+    assert_int_equal(f->port.n, before + 1u);
+    f->now += 1u;
+    rig_target_poll(&f->t, f->now);
+    assert_int_equal(f->port.n, before + 2u + RIG_PROTO_COUNTER_PAGES);
+    before = f->port.n;
+    assert_int_equal(cmd(f, RIG_CMD_ARM, 0u), RIG_TARGET_OK); /* ARMED again: no change */
+    assert_int_equal(f->port.n, before);
+    for (k = 0u; k < 10u; ++k) {
+        assert_int_equal(drive(f, sine_q16(2u * k, 1), sine_q16(2u * k + 1u, 1)), RIG_TARGET_OK);
+    }
+    before = f->port.n;
+    assert_int_equal(cmd(f, RIG_CMD_START, 20u), RIG_TARGET_OK);
+    assert_int_equal(f->port.n, before + 1u);
+    assert_status_now(f, before, RIG_STATE_RUNNING, 0u);
+    for (k = 0u; k < 20u; ++k) {
+        before = f->port.n;
+        rig_target_tick(&f->t, f->now, 0u); /* no poll: no periodic status */
+    }
+    assert_status_now(f, before, RIG_STATE_DONE, 0u);
+    assert_int_equal(f->port.frames[(f->port.n - 2u) % FAKE_MAX_FRAMES].id,
+                     RIG_CAN_RIG_RESPONSE_FRAME_ID); /* after the last response */
+    before = f->port.n;
+    assert_int_equal(cmd(f, RIG_CMD_STOP, 0u), RIG_TARGET_OK);
+    assert_status_now(f, before, RIG_STATE_IDLE, 0u);
+    /* a fault, then the ramp's end */
+    f->seq = 0u;
+    start_running(f, 100u, 10000u);
+    run_ticks(f, 150u);
+    before = f->port.n;
+    assert_int_equal(cmd(f, RIG_CMD_ABORT, 0u), RIG_TARGET_OK);
+    assert_status_now(f, before, RIG_STATE_FAULT, 1u);
+    for (k = 0u; k < 100000u && f->t.ramping; ++k) {
+        before = f->port.n;
+        rig_target_tick(&f->t, f->now, 0u);
+    }
+    assert_false(f->t.ramping);
+    assert_status_now(f, before, RIG_STATE_FAULT, 0u);
 }
 
 /* The last RIG_COUNTERS frame of page `page` (NULL when none was sent). */
@@ -1103,6 +1184,7 @@ int main(void)
         cmocka_unit_test_setup(test_parameter_writes_only_idle_or_armed, setup),
         cmocka_unit_test_setup(test_limit_writes_never_above_the_plant_file, setup),
         cmocka_unit_test_setup(test_status_period_and_content, setup),
+        cmocka_unit_test_setup(test_status_at_once_on_each_change, setup),
         cmocka_unit_test_setup(test_lateness_worst_and_late_ticks, setup),
         cmocka_unit_test_setup(test_protocol_3_on_one_axis, setup),
         cmocka_unit_test_setup(test_axis_ids, setup),

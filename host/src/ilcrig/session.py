@@ -877,6 +877,15 @@ class Rig:
             what,
         )
 
+    def _state_is(self, states: tuple[State, ...]) -> bool:
+        """True when the last status decoded, at most two status periods ago,
+        shows one of `states` and no ramp. IDLE and DONE change only on a host
+        command (or the target's shutdown), and the target sends a status at
+        once on every change of state, so such a status is the state now and
+        a play need not wait up to a period for the next."""
+        fresh = time.monotonic() - self._status_time < 2 * protocol.cycle_time_s("RIG_STATUS")
+        return fresh and self.state in states and not self.ramping
+
     def _start_heartbeat(self) -> None:
         frames = [self._frame("RIG_HEARTBEAT", {}) for _ in range(16)]
         period = protocol.cycle_time_s("RIG_HEARTBEAT")
@@ -1298,7 +1307,8 @@ class Rig:
                 sent = self._io.send(ids, frames, 0, min(len(frames), ahead * axes))
                 self.command(Command.START, n)
                 self._stream(ids, frames, sent, n, streams, credit, report)
-                self._wait_status((State.DONE,), "state DONE after the last sample")
+                if not self._state_is((State.DONE,)):  # its status came with the last frames
+                    self._wait_status((State.DONE,), "state DONE after the last sample")
                 self.command(Command.STOP)
                 self._wait_status((State.IDLE,), "state IDLE after STOP")
             except BaseException:
@@ -1354,9 +1364,10 @@ class Rig:
         """Bring the target to ARMED (RESET first if it is DONE or FAULT);
         `before` runs in IDLE, just before the ARM command."""
         self._drain()
-        st = self._wait_status()
-        if st["STATE"] in (State.DONE, State.FAULT):
-            self._resync()
+        if not self._state_is((State.IDLE,)):
+            st = self._wait_status()
+            if st["STATE"] in (State.DONE, State.FAULT):
+                self._resync()
         if before is not None:
             before()
         self._drain()
