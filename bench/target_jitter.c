@@ -73,6 +73,7 @@ int main(int argc, char **argv)
     uint64_t nw = 0, wake_above = 0;
     rig_params_t p;
     rig_coeffs_t c;
+    rig_axes_coeffs_t ac;
     char err[256];
     rig_target_config_t cfg = {1u, false};
     rig_port_t port = {&null_vt, NULL};
@@ -87,7 +88,11 @@ int main(int argc, char **argv)
         return 2;
     }
     if (!wake || rig_params_to_coeffs(&p, &c, err, sizeof err) != 0) return 1;
-    rig_target_init(&g_t, &cfg, &c, &port, 0u);
+    rig_axes_coeffs_single(&ac, &c);
+    if (rig_target_init(&g_t, &cfg, &ac, &port, 0u) != RIG_TARGET_OK) {
+        fprintf(stderr, "target_jitter: rig_target_init refused the default plant\n");
+        return 1;
+    }
     rig_rt_setup("target_jitter", prio, -1, &rt);
     {
         rig_proto_command_t cmd = {0u, RIG_CMD_ARM, 0u};
@@ -164,8 +169,8 @@ int main(int argc, char **argv)
            "ticks %llu: %llu later than %llu us, %llu more than a period late (caught up); "
            "state %u faults 0x%02x\n",
            secs, rate, rt.priority > 0 ? "fifo" : "normal", rt.priority,
-           rt.locked ? "locked" : "pageable", rt.awake ? "shallow" : "any", (unsigned long long)nw, wake[nw / 2] / 1e3,
-           wake[(nw * 99) / 100] / 1e3, wake[nw - 1] / 1e3, (unsigned long long)wake_above,
+           rt.locked ? "locked" : "pageable", rt.awake ? "shallow" : "any", (unsigned long long)nw, (double)wake[nw / 2] / 1e3,
+           (double)wake[(nw * 99) / 100] / 1e3, (double)wake[nw - 1] / 1e3, (unsigned long long)wake_above,
            (unsigned long long)(threshold_ns / 1000u), (unsigned long long)n,
            (unsigned long long)above, (unsigned long long)(threshold_ns / 1000u),
            (unsigned long long)over, (unsigned)rig_target_state(&g_t),

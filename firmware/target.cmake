@@ -19,8 +19,11 @@ target_compile_definitions(rigtarget PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SO
 target_link_options(rigtarget PRIVATE -Wl,--gc-sections)
 
 # bench/target_jitter.c: the real-time loop over a null port (bench/target-bench).
-add_executable(bench_target_jitter EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/target_jitter.c
+# Built by `make build` with the same warnings as rigtarget, so that a change of
+# the target's interface cannot leave it behind unseen.
+add_executable(bench_target_jitter ${CMAKE_SOURCE_DIR}/bench/target_jitter.c
                                    ${CMAKE_CURRENT_SOURCE_DIR}/ports/linux/rig_rt.c)
 target_include_directories(bench_target_jitter PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ports/linux)
 target_link_libraries(bench_target_jitter PRIVATE rig_params rig_core)
+target_compile_options(bench_target_jitter PRIVATE ${ILCRIG_C_WARNINGS})
 target_compile_definitions(bench_target_jitter PRIVATE _POSIX_C_SOURCE=200809L)
