@@ -1,21 +1,27 @@
 """Play throughput over vcan against the raw vcan frame rate, in one run (figures only).
 
 Run under hil/with-vcan (bench/target-bench does):
-    hil/with-vcan .venv/bin/python bench/target_throughput.py [N]
+    hil/with-vcan .venv/bin/python bench/target_throughput.py [N [ROUNDS]]
 
 1. Raw rate: `cangen -g 0 -p 10 -L 8` (no gap, waiting on a full queue,
    8-byte frames) into vcan0 for 10 s, counted by `candump` on the same bus
-   (into a file): frames/s, just before and just after the play (their mean).
+   (into a file): frames/s.
 2. A free-run play of N samples (default 20,000) with ilcrig's own session
    (`ilcrig.session.Rig.play`, the path `ilcrig play` and `correct` take) on
    `build/rigtarget --free-run` with its defaults: the host sends N drive
    samples and receives N response samples, two per frame each way; samples/s
-   each way = N / time. Also the user and system CPU the host (this process)
+   each way = N / time, from the play's call to its return (ARM, preload,
+   stream, DONE, STOP). Also the user and system CPU the host (this process)
    and the target took during the play (/proc/PID/stat): which side, and
    whether the kernel, bounds it.
 
-The figure: samples/s / (2 x raw frames/s), the share of the raw frame rate a
-play uses in each direction (goal >= 0.5, moonshot 0.8).
+ROUNDS (default 5) plays, each between two raw counts: raw, play, raw, play,
+..., raw. A round's figure is its play's samples/s / (2 x the mean of the raw
+rates just before and just after it), the share of the raw frame rate a play
+uses in each direction (goal >= 0.5, moonshot 0.8); the result is the median
+of the rounds. The raw rate swings with the machine's other work (16 k to
+31 k frames/s minutes apart on the 2-core machine) far more than a play does,
+so one play against one count says little; every round is printed.
 """
 
 from __future__ import annotations
@@ -77,22 +83,22 @@ def play_samples_per_s(n: int, channel: str = "vcan0") -> tuple[float, float, li
 
 def main() -> int:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 20000
-    # The raw rate swings with the machine's other work (11 k to 17 k frames/s
-    # minutes apart) far more than a play does: measured just before and just
-    # after the play, and the mean of the two taken.
-    raw_before = raw_frames_per_s()
-    rate, dt, cpu = play_samples_per_s(n)
-    raw_after = raw_frames_per_s()
-    raw = (raw_before + raw_after) / 2.0
-    print(f"raw vcan (cangen -g 0 -p 10 -L 8, counted by candump, 10 s): {raw_before:.0f} frames/s "
-          f"before the play, {raw_after:.0f} after, mean {raw:.0f}")
-    print(f"free-run play, {n} samples in {dt:.2f} s: {rate:.0f} samples/s each way "
-          f"({rate / 2:.0f} drive + {rate / 2:.0f} response frames/s)")
-    print(f"CPU during the play, s (user + system): host {cpu[0]:.2f} + {cpu[1]:.2f}, "
-          f"target {cpu[2]:.2f} + {cpu[3]:.2f}, over {dt:.2f} s on "
-          f"{os.cpu_count()} CPUs")
-    print(f"share of the raw rate: samples/s / (2 x raw frames/s) = {rate / (2 * raw):.2f} "
-          "(goal >= 0.5, moonshot 0.8)")
+    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+    raws = [raw_frames_per_s()]
+    ratios = []
+    for r in range(1, rounds + 1):
+        rate, dt, cpu = play_samples_per_s(n)
+        raws.append(raw_frames_per_s())
+        raw = (raws[-2] + raws[-1]) / 2.0
+        ratios.append(rate / (2 * raw))
+        print(f"round {r}: raw {raws[-2]:.0f} / {raws[-1]:.0f} frames/s (mean {raw:.0f}); play of "
+              f"{n} samples in {dt:.2f} s, {rate:.0f} samples/s each way; CPU (user + system) "
+              f"host {cpu[0]:.2f} + {cpu[1]:.2f} s, target {cpu[2]:.2f} + {cpu[3]:.2f} s on "
+              f"{os.cpu_count()} CPUs; share {ratios[-1]:.2f}", flush=True)
+    print("raw vcan: cangen -g 0 -p 10 -L 8 counted by candump over 10 s, between the plays")
+    print(f"share of the raw rate: samples/s / (2 x raw frames/s), median of {rounds} rounds = "
+          f"{float(np.median(ratios)):.2f} (rounds {' '.join(f'{x:.2f}' for x in ratios)}; "
+          "goal >= 0.5, moonshot 0.8)")
     return 0
 
 
