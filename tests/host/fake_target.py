@@ -338,7 +338,10 @@ class FakeTarget(threading.Thread):
                 self._respond(self.out, self.out_force, self.out_acc)
                 self.out, self.out_force, self.out_acc = [], [], []
         if self.state == 2 and self.tick >= self.n:
-            self.state = 3
+            if self.inject.get("fault_at_end"):  # a limit at the last sample
+                self._fault(3)
+            else:
+                self.state = 3
 
     def _respond(self, pos, force, acc):
         seq = self.resp_seq
@@ -389,6 +392,8 @@ class FakeTarget(threading.Thread):
             self._run_ticks()
             # as rigtarget: a status at once on a change of state (unless a
             # test injects the periodic statuses of an older target)
+            if self.inject.get("mute_status"):  # a target whose statuses stopped
+                continue
             if self.state != self.status_state and not self.inject.get("periodic_status_only"):
                 self._send_status()
             now = time.monotonic()

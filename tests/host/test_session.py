@@ -8,6 +8,7 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import time
 import uuid
 from pathlib import Path
 
@@ -143,6 +144,50 @@ def test_plays_with_and_without_a_status_on_each_change(channel, periodic_only):
             np.testing.assert_allclose(rig.play(u), _expected(u), atol=1e-9)
         assert tgt.errors == []
         assert tgt.state == 0
+    finally:
+        tgt.close()
+
+
+def test_a_fault_after_the_last_response_is_a_fault(channel):
+    """A limit at the drive's last sample: the target goes to FAULT instead of
+    DONE after the last response frame; the play says so (not "no target")."""
+    tgt = FakeTarget(channel, inject={"fault_at_end": True})
+    tgt.start()
+    try:
+        with _open(channel) as rig:
+            with pytest.raises(TargetFaultError, match=r"STROKE_LIMIT.* at sample 3000 of 3000"):
+                rig.play(np.ones(3000))
+    finally:
+        tgt.close()
+
+
+def test_a_stale_idle_status_is_not_trusted(channel):
+    """The last status seen said IDLE, but long ago, and the target has gone to
+    FAULT since without a word: the next play waits for a status, sees FAULT
+    and RESETs, rather than sending ARM to a target that ignores it. A status
+    that waited in the socket counts by its receive time."""
+    tgt = FakeTarget(channel)
+    tgt.start()
+    try:
+        with _open(channel) as rig:
+            u = 10 * np.sin(np.arange(2000) / 50.0)
+            rig.play(u)
+            assert rig._state_is((session.State.IDLE,))
+            tgt.inject["mute_status"] = True
+            time.sleep(0.3)  # 6 status periods: what the host saw is stale
+            tgt.state, tgt.faults = 4, 1 << 2  # SHUTDOWN, say
+            assert not rig._state_is((session.State.IDLE,))
+            del tgt.inject["mute_status"]
+            np.testing.assert_allclose(rig.play(u), _expected(u), atol=1e-9)
+            old = rig._frame("RIG_STATUS", {"STATE": 0, "FAULTS": 0, "FREE_SAMPLES": 2048,
+                                            "RAMPING": 0, "FAULT_AXIS": 0, "TICK": 0})
+            old.timestamp = time.time() - 1.0  # received a second ago
+            rig._decode(old)
+            assert rig.state == session.State.IDLE
+            assert not rig._state_is((session.State.IDLE,))
+            old.timestamp = time.time()
+            rig._decode(old)
+            assert rig._state_is((session.State.IDLE,))
     finally:
         tgt.close()
 

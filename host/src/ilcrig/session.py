@@ -837,16 +837,19 @@ class Rig:
         """Check and decode one frame; a RIG_STATUS updates the status fields."""
         d = self.codec.decode(msg.arbitration_id, bytes(msg.data), extended=msg.is_extended_id)
         if d.ok and d.name == "RIG_STATUS":
-            self._status(d)
+            # how long it waited in our socket (its receive time is the kernel's)
+            age_s = time.time() - msg.timestamp if msg.timestamp else 0.0
+            self._status(d, age_s)
         return d
 
-    def _status(self, d: Decoded) -> None:
+    def _status(self, d: Decoded, age_s: float = 0.0) -> None:
+        """Take a decoded RIG_STATUS received `age_s` seconds ago."""
         s = d.signals
         self.state = State(s["STATE"]) if s["STATE"] in State._value2member_map_ else None
         self.faults = s["FAULTS"]
         self.fault_axis = s.get("FAULT_AXIS", 0)
         self.ramping = bool(s["RAMPING"])
-        self._status_time = time.monotonic()
+        self._status_time = time.monotonic() - max(0.0, age_s)
 
     def _wait(
         self, accept: Callable[[Decoded], bool], what: str, timeout_s: float | None = None
@@ -878,11 +881,12 @@ class Rig:
         )
 
     def _state_is(self, states: tuple[State, ...]) -> bool:
-        """True when the last status decoded, at most two status periods ago,
-        shows one of `states` and no ramp. IDLE and DONE change only on a host
-        command (or the target's shutdown), and the target sends a status at
-        once on every change of state, so such a status is the state now and
-        a play need not wait up to a period for the next."""
+        """True when the last status decoded, received at most two status
+        periods ago (by the kernel's receive time, so not one that waited in a
+        full socket), shows one of `states` and no ramp. IDLE and DONE change
+        only on a host command (or the target's shutdown), and the target
+        sends a status at once on every change of state, so such a status is
+        the state now and a play need not wait up to a period for the next."""
         fresh = time.monotonic() - self._status_time < 2 * protocol.cycle_time_s("RIG_STATUS")
         return fresh and self.state in states and not self.ramping
 
@@ -1308,7 +1312,18 @@ class Rig:
                 self.command(Command.START, n)
                 self._stream(ids, frames, sent, n, streams, credit, report)
                 if not self._state_is((State.DONE,)):  # its status came with the last frames
-                    self._wait_status((State.DONE,), "state DONE after the last sample")
+                    st = self._wait(
+                        lambda d: (
+                            d.name == "RIG_STATUS"
+                            and (
+                                d.signals["STATE"] == State.FAULT
+                                or (d.signals["STATE"] == State.DONE and not d.signals["RAMPING"])
+                            )
+                        ),
+                        "state DONE after the last sample",
+                    )
+                    if st["STATE"] == State.FAULT:  # a limit or fault at the last samples
+                        raise TargetFaultError(self._fault_message(n, n))
                 self.command(Command.STOP)
                 self._wait_status((State.IDLE,), "state IDLE after STOP")
             except BaseException:
