@@ -868,14 +868,24 @@ class Rig:
                 return got.signals
 
     def _wait_status(
-        self, states: tuple[State, ...] | None = None, what: str | None = None
+        self,
+        states: tuple[State, ...] | None = None,
+        what: str | None = None,
+        *,
+        or_fault: bool = False,
     ) -> dict[str, int]:
+        """The next status in one of `states` with no ramp (any status when
+        None); with `or_fault`, a FAULT status too, ramping or not."""
         if states is None:
             return self._wait(lambda d: d.name == "RIG_STATUS", what or "RIG_STATUS")
         what = what or "state " + "/".join(s.name for s in states)
         return self._wait(
             lambda d: (
-                d.name == "RIG_STATUS" and d.signals["STATE"] in states and not d.signals["RAMPING"]
+                d.name == "RIG_STATUS"
+                and (
+                    (d.signals["STATE"] in states and not d.signals["RAMPING"])
+                    or (or_fault and d.signals["STATE"] == State.FAULT)
+                )
             ),
             what,
         )
@@ -1312,15 +1322,8 @@ class Rig:
                 self.command(Command.START, n)
                 self._stream(ids, frames, sent, n, streams, credit, report)
                 if not self._state_is((State.DONE,)):  # its status came with the last frames
-                    st = self._wait(
-                        lambda d: (
-                            d.name == "RIG_STATUS"
-                            and (
-                                d.signals["STATE"] == State.FAULT
-                                or (d.signals["STATE"] == State.DONE and not d.signals["RAMPING"])
-                            )
-                        ),
-                        "state DONE after the last sample",
+                    st = self._wait_status(
+                        (State.DONE,), "state DONE after the last sample", or_fault=True
                     )
                     if st["STATE"] == State.FAULT:  # a limit or fault at the last samples
                         raise TargetFaultError(self._fault_message(n, n))
