@@ -1,5 +1,6 @@
 /* target_jitter.c - real-time mode of the target over a null port, natively:
- * rigtarget's real-time loop (firmware/ports/linux/rigtarget.c: sleep with
+ * rigtarget's real-time loop (its timing is rigtarget's own, rig_rt_clock_* of
+ * rig_rt.h, as firmware/ports/linux/rigtarget.c runs it: sleep with
  * clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC to the next tick, run the
  * ticks that are due in bursts of at most RIG_RT_MAX_BURST, sleep at least
  * RIG_RT_MIN_SLEEP_NS when still behind; model time stays nominal) at RATE Hz
@@ -68,12 +69,13 @@ int main(int argc, char **argv)
     uint64_t threshold_ns = (uint64_t)(argc > 4 ? atol(argv[4]) : 200) * 1000u, above = 0;
     rig_rt_report_t rt;
     uint64_t n = (secs > 0 && rate > 0) ? (uint64_t)(secs * rate) : 0u, k,
-             period = 1000000000u / (uint64_t)(rate > 0 ? rate : 1), next, over = 0;
+             period = 1000000000u / (uint64_t)(rate > 0 ? rate : 1), over = 0;
     uint64_t *wake = malloc(n * sizeof *wake);
     uint64_t nw = 0, wake_above = 0;
     rig_params_t p;
     rig_coeffs_t c;
     rig_axes_coeffs_t ac;
+    rig_rt_clock_t clk;
     char err[256];
     rig_target_config_t cfg = {1u, false};
     rig_port_t port = {&null_vt, NULL};
@@ -104,27 +106,17 @@ int main(int argc, char **argv)
         }
         feed(rig_proto_id(RIG_MSG_COMMAND, 1u), buf, rig_proto_encode_command(rig_proto_id(RIG_MSG_COMMAND, 1u), &cmd, buf));
     }
-    next = ns() + period;
+    rig_rt_clock_init(&clk, ns());
+    rig_rt_clock_due(&clk, 1, ns() + period); /* the first tick a period from now */
     k = 0;
     while (k < n) {
-        const uint64_t now = ns();
-        const int behind = next <= now; /* a catch-up sleep, not a tick's wake-up */
-        const uint64_t asked = behind ? now + RIG_RT_MIN_SLEEP_NS : next;
-        struct timespec ts = {(time_t)(asked / 1000000000u), (long)(asked % 1000000000u)};
-        uint64_t t;
+        uint64_t t = ns(), late = 0u, asked;
         unsigned burst = 0u;
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
-        }
-        t = ns();
-        if (!behind && nw < n) {
-            wake[nw] = t > asked ? t - asked : 0;
-            if (wake[nw] > threshold_ns) ++wake_above;
-            ++nw;
-        }
-        while (k < n && t >= next && burst < RIG_RT_MAX_BURST) {
-            const uint64_t late = t - next;
+        int behind = 0; /* a catch-up sleep, not a tick's wake-up */
+        /* rigtarget's real-time loop (rigtarget.c): the ticks due, then sleep */
+        while (k < n && rig_rt_clock_take(&clk, t, burst, period, &late)) {
             if (late > period) ++over;
-            if (late > threshold_ns) ++above;
+            if (late >= threshold_ns) ++above;
             if ((k & 1u) == 0u) { /* the drive stream: one frame every second tick */
                 rig_proto_stream_t d = {dctr++, seq++, {0, 0}};
                 dctr &= 15u;
@@ -133,10 +125,18 @@ int main(int argc, char **argv)
             }
             rig_target_poll(&g_t, (uint32_t)(t / 1000u));
             rig_target_tick(&g_t, (uint32_t)(t / 1000u), (uint32_t)(late / 1000u));
-            next += period;
             ++k;
             ++burst;
             t = ns();
+        }
+        if (k >= n) break;
+        asked = rig_rt_clock_wake(&clk, 1, t, period, &behind);
+        rig_rt_sleep_until(asked, NULL);
+        t = ns();
+        if (!behind && nw < n) {
+            wake[nw] = t > asked ? t - asked : 0;
+            if (wake[nw] >= threshold_ns) ++wake_above;
+            ++nw;
         }
     }
     qsort(wake, nw, sizeof *wake, cmp);

@@ -328,6 +328,23 @@ def test_realtime_without_the_right_to_sched_fifo_warns_once_and_runs(vcan, tmp_
     assert int(m.group(2)) == counts["WORST_LATENESS_US"], (err, counts)
 
 
+@pytest.mark.parametrize("priority, sched", [("60", "fifo:60"), ("0", "normal:0")])
+def test_realtime_priority_as_asked(vcan, tmp_path, priority, sched):
+    """--rt-priority N runs SCHED_FIFO N (root has the right); 0 asks for normal
+    scheduling and is no failure: no warning at all (nor the idle-state hold,
+    which comes with a SCHED_FIFO request only)."""
+    t = Target(vcan[0], node=9, free_run=False, plant_text=plant(), tmp_path=tmp_path,
+               extra=["--rt-priority", priority])
+    try:
+        assert f"mode=real-time sched={sched} mem=locked" in t.ready, t.ready
+        if priority == "0":
+            assert "idle=any" in t.ready, t.ready
+    finally:
+        assert t.stop() == 0
+    if priority == "0":
+        assert "warning" not in t.proc_stderr, t.proc_stderr
+
+
 def test_realtime_with_the_right_runs_sched_fifo(vcan, tmp_path):
     """As root (CAP_SYS_NICE) the loop runs SCHED_FIFO 80 with memory locked, and
     with write access to /dev/cpu_dma_latency (root has it; a user needs a udev

@@ -66,6 +66,13 @@ def test_flag_takes_no_argument(prog, option):
     (["--channel", "vcan0", "--rate", "1000x"], "--rate"),
     (["--channel", "vcan0", "--inject", "drip:3"], "--inject"),
     (["--node", "2"], "--channel"),
+    (["--channel", "vcan0", "--rt-priority", "100"], "--rt-priority"),
+    (["--channel", "vcan0", "--rt-priority", "-1"], "--rt-priority"),
+    (["--channel", "vcan0", "--rt-priority", "high"], "--rt-priority"),
+    (["--channel", "vcan0", "--cpu", "x"], "--cpu"),
+    (["--channel", "vcan0", "--free-run", "--rt-priority", "50"], "not --free-run"),
+    (["--channel", "vcan0", "--free-run", "--rt-priority", "0"], "not --free-run"),
+    (["--channel", "vcan0", "--cpu", "0", "--free-run"], "not --free-run"),
 ])
 def test_rigtarget_bad_values(args, needle):
     usage_error("rigtarget", args, needle)

@@ -399,8 +399,8 @@ int main(int argc, char **argv)
     {
         int stopping = 0;
         uint64_t period = 0;
-        uint64_t next = now_ns();
-        int was_due = 0;
+        rig_rt_clock_t clk;
+        rig_rt_clock_init(&clk, now_ns());
         for (;;) {
             if ((g_stop || (port.bus_errno != 0)) && !stopping) {
                 stopping = 1;
@@ -423,20 +423,14 @@ int main(int argc, char **argv)
                     (void)rig_socketcan_wait(&port.can, 1);
                 }
             } else {
-                struct timespec ts;
-                uint64_t wake;
                 int due = rig_target_tick_due(&g_target) && !port.stalled;
-                uint64_t t = now_ns();
-                if (due && !was_due) {
-                    next = t; /* the drive's model time starts now */
-                }
-                was_due = due;
-                int burst = 0;
-                while (due && (t >= next) && (burst < RIG_RT_MAX_BURST)) {
-                    uint64_t late_us = (t - next) / 1000u;
+                uint64_t t = now_ns(), late_ns = 0u;
+                unsigned burst = 0u;
+                rig_rt_clock_due(&clk, due, t);
+                while (due && rig_rt_clock_take(&clk, t, burst, period, &late_ns)) {
+                    const uint64_t late_us = late_ns / 1000u;
                     rig_target_tick(&g_target, now_us32(),
                                     (late_us > UINT32_MAX) ? UINT32_MAX : (uint32_t)late_us);
-                    next += period;
                     ++burst;
                     (void)rig_socketcan_flush(&port.can); /* this tick's frames now */
                     drain(&port, &g_target);
@@ -444,24 +438,8 @@ int main(int argc, char **argv)
                     due = rig_target_tick_due(&g_target) && !port.stalled;
                     t = now_ns();
                 }
-                if (!due) {
-                    next = (t > next) ? t + period : next;
-                    while (next <= t) {
-                        next += period;
-                    }
-                }
-                /* Behind after a burst (an overloaded machine): sleep a little anyway,
-                 * so that a SCHED_FIFO loop never takes the CPU from everything else;
-                 * the late ticks catch up in the next bursts (model time is nominal). */
                 (void)rig_socketcan_flush(&port.can);
-                wake = (next > t) ? next : t + RIG_RT_MIN_SLEEP_NS;
-                ts.tv_sec = (time_t)(wake / 1000000000u);
-                ts.tv_nsec = (long)(wake % 1000000000u);
-                while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
-                    if (g_stop) {
-                        break;
-                    }
-                }
+                rig_rt_sleep_until(rig_rt_clock_wake(&clk, due, t, period, NULL), &g_stop);
             }
         }
     }
