@@ -104,7 +104,7 @@ for _s in DBC.get_message_by_name("RIG_COUNTERS").signals:
 COUNTER_PAGES_AXES = dict(COUNTER_PAGES)
 COUNTER_PAGES = {p: n for p, n in COUNTER_PAGES.items() if "FAULTS_EXT" not in n}
 #: Injection kinds that name a frame of a stream (``KIND`` alone: RIG_RESPONSE).
-STREAM_INJECTIONS = ("drop", "dup", "swap", "crc")
+STREAM_INJECTIONS = ("drop", "dup", "swap", "crc", "dlc")
 
 
 def stream(name: str, axis: int) -> str:
@@ -191,13 +191,17 @@ class FakeTarget(threading.Thread):
         self._reset_drive()
 
     # frames -------------------------------------------------------------
-    def send(self, name, signals, *, bad_crc=False):
+    def send(self, name, signals, *, bad_crc=False, short=False):
+        """One frame; `bad_crc` spoils its CRC, `short` sends it a byte short (a
+        bad DLC) with its CRC over what is sent."""
         m = self.msg[name]
         c = (self.tx_ctr.get(name, -1) + 1) & 15
         self.tx_ctr[name] = c
         data = bytearray(m.encode({"CRC": 0, "COUNTER": c, **signals}, scaling=False,
                                   strict=False))
         fid = m.frame_id + self.off
+        if short:
+            data = data[:-1]
         data[0] = frame_crc(fid, data) ^ (0x5A if bad_crc else 0)
         self.bus.send(can.Message(arbitration_id=fid, data=bytes(data), is_extended_id=False))
 
@@ -367,7 +371,7 @@ class FakeTarget(threading.Thread):
             return
         if name == "RIG_FORCE":
             self.force_frames += 1
-        self.send(name, frame, bad_crc=inj.get("crc") == seq)
+        self.send(name, frame, bad_crc=inj.get("crc") == seq, short=inj.get("dlc") == seq)
         if name in self.held:
             self.send(name, self.held.pop(name))
         if inj.get("dup") == seq:

@@ -241,11 +241,20 @@ def test_fast_path_equals_cantools(name):
     fid = c.frame_id(name)
     crc = protocol.frame_crc_batch(fid, data)
     assert [int(x) for x in crc] == [protocol.frame_crc(fid, bytes(row)) for row in data]
-    enc = c.encode_batch(name, {n: v for n, v in values.items() if n not in ("CRC", "COUNTER")},
-                         np.arange(k))
+    given = {n: v for n, v in values.items() if n not in ("CRC", "COUNTER")}
+    enc = c.encode_batch(name, given, np.arange(k))
+    names = {s.name for s in m.signals}
     for i in range(0, k, 13):
-        d = c.decode(fid, bytes(enc[i]))
+        # every message, either way: cantools reads back what the batch encoder
+        # packed, its COUNTER and its CRC over the frame
+        dec = m.decode(bytes(enc[i]), scaling=False, decode_choices=False)
+        assert {n: dec[n] for n in given} == {n: int(v[i]) for n, v in given.items()}
+        if "COUNTER" in names:
+            assert dec["COUNTER"] == i % 16
+        if "CRC" in names:
+            assert dec["CRC"] == protocol.frame_crc(fid, bytes(enc[i]))
         if name in protocol.target_messages():
+            d = c.decode(fid, bytes(enc[i]))
             assert d.ok and d.signals["COUNTER"] == i % 16
 
 

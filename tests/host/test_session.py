@@ -210,6 +210,8 @@ def test_node_offset(channel):
     ({"dup": 40}, CaptureError, r"response frame SEQ 40 duplicated: .* \(at samples 82-83\)"),
     ({"swap": 40}, CaptureError, r"out of order: SEQ 40 \(samples 80-81\) arrived after SEQ 41"),
     ({"stall": 40}, CaptureError, r"response stream stalled at sample 80"),
+    ({"crc": 40}, CaptureError, r"^response frame with a bad CRC where SEQ 40 \(samples 80-81\) was"),
+    ({"dlc": 40}, CaptureError, r"^response frame with a bad DLC where SEQ 40 \(samples 80-81\) was"),
     ({"fault": 100}, TargetFaultError, r"went to FAULT \(UNDERRUN\) at sample 100 of 5000"),
 ])
 def test_invalid_captures_are_refused(channel, inject, err, match):
