@@ -14,6 +14,7 @@
  * running (not ramping), the references' warp within its limit (rig_warp.h's
  * rounding, 17 LSB at most). */
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -28,41 +29,49 @@ static rig_params_t g_four_params;
 static rig_axes_coeffs_t g_four;
 static int g_ready;
 
+/* An invariant (or the set-up) failed: one line naming its source line, for
+ * bench/target-bench to count and show, then the crash libFuzzer reports. */
+static void broken(int line)
+{
+    fprintf(stderr, "fuzz_frames: invariant failed at tests/target/fuzz_frames.c:%d\n", line);
+    abort();
+}
+
 static void check(const rig_target_t *t)
 {
     unsigned a;
     int32_t ref[RIG_MAX_AXES];
     if ((unsigned)t->state > (unsigned)RIG_STATE_FAULT)
-        abort();
+        broken(__LINE__);
     for (a = 0u; a < rig_target_axes(t); ++a) {
         const rig_coeffs_t *c = &t->ac.axis[a];
         const int32_t half_plant = c->act.half_stroke_q16; /* the end stops */
         const int32_t half_soft = c->limits.half_stroke_mm_q16;
         const rig_loop_out_t *o = &t->out.axis[a];
         if (o->valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 || o->valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
-            abort();
+            broken(__LINE__);
         if (o->true_pos_mm_q16 > half_plant + 65536 || o->true_pos_mm_q16 < -half_plant - 65536)
-            abort();
+            broken(__LINE__);
         if (t->ax[a].ref_q16 > half_soft || t->ax[a].ref_q16 < -half_soft)
-            abort();
+            broken(__LINE__);
         if (t->ax[a].count > RIG_TARGET_BUFFER_SAMPLES)
-            abort();
+            broken(__LINE__);
         if (c->limits.stroke_mm_q16 > c->plant_limits.stroke_mm_q16 ||
             c->limits.velocity_mm_s_q16 > c->plant_limits.velocity_mm_s_q16 ||
             c->limits.accel_mm_s2 > c->plant_limits.accel_mm_s2)
-            abort();
+            broken(__LINE__);
         ref[a] = t->ax[a].ref_q16;
     }
     if (t->ac.warp_max_q16 > t->plant_warp_max_q16)
-        abort();
+        broken(__LINE__);
     if ((rig_target_axes(t) > 1u) && (t->ac.warp_max_q16 > 0) && !t->ramping &&
         (t->state == RIG_STATE_RUNNING)) {
         const int64_t w = rig_warp_q16(t->ac.warp_w_q24, ref, rig_target_axes(t));
         if (w > (int64_t)t->ac.warp_max_q16 + 17 || w < -(int64_t)t->ac.warp_max_q16 - 17)
-            abort();
+            broken(__LINE__);
     }
     if (t->ramping && !(t->state == RIG_STATE_FAULT || t->state == RIG_STATE_DONE))
-        abort();
+        broken(__LINE__);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -77,11 +86,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!g_ready) {
         char err[RIG_PARAMS_ERR_LEN];
         if (fake_default_coeffs(&g_coeffs) != 0)
-            abort();
+            broken(__LINE__);
         if ((rig_params_load(&g_four_params, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err,
                              sizeof err) != 0) ||
             (rig_params_to_target(&g_four_params, &g_four, err, sizeof err) != 0))
-            abort();
+            broken(__LINE__);
         g_ready = 1;
     }
     g_port.n = 0u;
@@ -91,7 +100,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     g_port.plant = four ? &g_four_params : NULL;
     if ((four ? rig_target_init(&g_t, &cfg, &g_four, &port, now)
               : fake_init_one(&g_t, &cfg, &g_coeffs, &port, now)) != RIG_TARGET_OK)
-        abort();
+        broken(__LINE__);
     while (i < size) {
         uint8_t b = data[i++];
         switch (b % 4u) {
@@ -142,7 +151,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check(&g_t);
         }
         if (rig_target_tick_due(&g_t))
-            abort();
+            broken(__LINE__);
     }
     return 0;
 }
