@@ -328,6 +328,24 @@ def test_realtime_without_the_right_to_sched_fifo_warns_once_and_runs(vcan, tmp_
     assert int(m.group(2)) == counts["WORST_LATENESS_US"], (err, counts)
 
 
+def test_realtime_steps_not_permitted_share_one_warning_line(vcan, tmp_path):
+    """Two steps refused at once (SCHED_FIFO without CAP_SYS_NICE, mlockall
+    without CAP_IPC_LOCK under a memlock limit of 0): one warning line names
+    both, and the target runs with normal scheduling and pageable memory."""
+    t = Target(vcan[0], node=10, free_run=False, plant_text=plant(), tmp_path=tmp_path,
+               wrapper=["prlimit", "--memlock=0", "setpriv", "--bounding-set",
+                        "-sys_nice,-ipc_lock", "--inh-caps", "-sys_nice,-ipc_lock"])
+    try:
+        assert "mode=real-time sched=normal:0 mem=pageable" in t.ready, t.ready
+    finally:
+        assert t.stop() == 0
+    warnings = [ln for ln in t.proc_stderr.splitlines() if "warning" in ln]
+    assert len(warnings) == 1, t.proc_stderr
+    assert "cannot lock memory (mlockall:" in warnings[0], warnings
+    assert "SCHED_FIFO priority 80 not permitted" in warnings[0], warnings
+    assert "CAP_IPC_LOCK" in warnings[0] and "CAP_SYS_NICE" in warnings[0], warnings
+
+
 @pytest.mark.parametrize("priority, sched", [("60", "fifo:60"), ("0", "normal:0")])
 def test_realtime_priority_as_asked(vcan, tmp_path, priority, sched):
     """--rt-priority N runs SCHED_FIFO N (root has the right); 0 asks for normal

@@ -70,6 +70,7 @@ def test_flag_takes_no_argument(prog, option):
     (["--channel", "vcan0", "--rt-priority", "-1"], "--rt-priority"),
     (["--channel", "vcan0", "--rt-priority", "high"], "--rt-priority"),
     (["--channel", "vcan0", "--cpu", "x"], "--cpu"),
+    (["--channel", "vcan0", "--cpu", "100000"], "--cpu"),
     (["--channel", "vcan0", "--free-run", "--rt-priority", "50"], "not --free-run"),
     (["--channel", "vcan0", "--free-run", "--rt-priority", "0"], "not --free-run"),
     (["--channel", "vcan0", "--cpu", "0", "--free-run"], "not --free-run"),

@@ -36,6 +36,11 @@ target_link_libraries(test_target_golden PRIVATE rig_params)
 target_include_directories(test_target_golden PRIVATE ${TT_DIR})
 target_compile_definitions(test_target_golden PRIVATE ILCRIG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
+# The real-time loop's timing of the Linux port (rig_rt_clock_*).
+rig_target_cmocka(test_rt_clock ${CMAKE_SOURCE_DIR}/firmware/ports/linux/rig_rt.c)
+target_include_directories(test_rt_clock PRIVATE ${CMAKE_SOURCE_DIR}/firmware/ports/linux)
+target_compile_definitions(test_rt_clock PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
+
 # Every protocol constant the C code and can_dbc/rig.dbc both hold: parameter
 # ids, ranges (also the plant table's shared ones), frame ids, value tables,
 # the protocol version; and PROTOCOL.md's PARAM_ID table.
