@@ -7,6 +7,8 @@
  * for SECONDS, the core RUNNING on a self-fed drive, with rigtarget's own
  * real-time set-up (rig_rt.h: SCHED_FIFO at PRIORITY, memory locked, stack
  * prefaulted). Prints two figures:
+ *   (above THRESHOLD: at THRESHOLD or later, as the histogram's
+ *   "us >= THRESHOLD" rows that bench/rt-compare counts)
  *   wake-ups: the lateness of each return from clock_nanosleep against the
  *     tick it slept for, p50/p99/max and the count above THRESHOLD us: what
  *     cyclictest measures (one sample per sleep; cyclictest, too, skips the
@@ -21,7 +23,6 @@
  * Latencies" and "# Histogram Overflows" lines), so bench/rt-compare reads
  * both the same way.
  * usage: target_jitter [SECONDS=30] [RATE=1000] [PRIORITY=80] [THRESHOLD_US=200] [HIST_FILE] */
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>

@@ -37,6 +37,13 @@ static void broken(int line)
     abort();
 }
 
+/* The harness could not set up its plants or its target. */
+static void setup_failed(int line)
+{
+    fprintf(stderr, "fuzz_frames: set-up failed at tests/target/fuzz_frames.c:%d\n", line);
+    abort();
+}
+
 static void check(const rig_target_t *t)
 {
     unsigned a;
@@ -86,11 +93,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!g_ready) {
         char err[RIG_PARAMS_ERR_LEN];
         if (fake_default_coeffs(&g_coeffs) != 0)
-            broken(__LINE__);
+            setup_failed(__LINE__);
         if ((rig_params_load(&g_four_params, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err,
                              sizeof err) != 0) ||
             (rig_params_to_target(&g_four_params, &g_four, err, sizeof err) != 0))
-            broken(__LINE__);
+            setup_failed(__LINE__);
         g_ready = 1;
     }
     g_port.n = 0u;
@@ -100,7 +107,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     g_port.plant = four ? &g_four_params : NULL;
     if ((four ? rig_target_init(&g_t, &cfg, &g_four, &port, now)
               : fake_init_one(&g_t, &cfg, &g_coeffs, &port, now)) != RIG_TARGET_OK)
-        broken(__LINE__);
+        setup_failed(__LINE__);
     while (i < size) {
         uint8_t b = data[i++];
         switch (b % 4u) {

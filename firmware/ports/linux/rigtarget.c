@@ -11,8 +11,8 @@
  *
  * Real-time mode (the default) runs the loop SCHED_FIFO at --rt-priority
  * (default 80, 0 = normal scheduling) with all memory locked and the stack
- * prefaulted, pinned to --cpu N if given (rig_rt.h); a step the user is not
- * permitted gives one warning and the loop runs without it. At exit it prints
+ * prefaulted, pinned to --cpu N if given (rig_rt.h); the steps the user is
+ * not permitted give one warning line and the loop runs without them. At exit it prints
  * the late ticks, the worst lateness and the frames the kernel would not send
  * or dropped at its full receive queue.
  *
