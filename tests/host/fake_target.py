@@ -39,8 +39,8 @@ m/s^2 (x in mm, at rest before tick 0), in the DBC's 0.01 m/s^2 steps
 (FAULTS_EXT) when N > 1, and the status FAULT_AXIS.
 
 Injection (like ``rigtarget --inject``): ``drop``, ``dup``, ``swap``, ``crc``
-(a bad CRC), ``dlc`` (the frame a byte short: a bad DLC) at a response frame SEQ, ``stall`` (no more ticks) at a response
-frame SEQ; the same per stream as ``KIND@STREAM``, e.g. ``{"drop@RIG_RESPONSE_3":
+(a bad CRC), ``dlc`` (the frame a byte short: a bad DLC) at a response frame
+SEQ, ``stall`` (no more ticks) at a response frame SEQ; the same per stream as ``KIND@STREAM``, e.g. ``{"drop@RIG_RESPONSE_3":
 40}`` or ``{"stall@RIG_ACCEL_2": 10}`` (that stream alone goes silent from that
 SEQ on); ``fault`` at a drive sample (UNDERRUN, or bit ``fault_bit`` of
 FAULTS, with ``fault_axis`` in the status and ``faults_ext`` in FAULTS_EXT),

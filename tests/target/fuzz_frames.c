@@ -29,56 +29,53 @@ static rig_params_t g_four_params;
 static rig_axes_coeffs_t g_four;
 static int g_ready;
 
-/* An invariant (or the set-up) failed: one line naming its source line, for
- * bench/target-bench to count and show, then the crash libFuzzer reports. */
-static void broken(int line)
+/* An invariant failed (what = "invariant"), or the harness could not set up
+ * its plants or its target (what = "set-up"): one line naming its source
+ * line, for bench/target-bench to count and show, then the crash libFuzzer
+ * reports. */
+static void fail(const char *what, int line)
 {
-    fprintf(stderr, "fuzz_frames: invariant failed at tests/target/fuzz_frames.c:%d\n", line);
+    fprintf(stderr, "fuzz_frames: %s failed at tests/target/fuzz_frames.c:%d\n", what, line);
     abort();
 }
-
-/* The harness could not set up its plants or its target. */
-static void setup_failed(int line)
-{
-    fprintf(stderr, "fuzz_frames: set-up failed at tests/target/fuzz_frames.c:%d\n", line);
-    abort();
-}
+#define broken()       fail("invariant", __LINE__)
+#define setup_failed() fail("set-up", __LINE__)
 
 static void check(const rig_target_t *t)
 {
     unsigned a;
     int32_t ref[RIG_MAX_AXES];
     if ((unsigned)t->state > (unsigned)RIG_STATE_FAULT)
-        broken(__LINE__);
+        broken();
     for (a = 0u; a < rig_target_axes(t); ++a) {
         const rig_coeffs_t *c = &t->ac.axis[a];
         const int32_t half_plant = c->act.half_stroke_q16; /* the end stops */
         const int32_t half_soft = c->limits.half_stroke_mm_q16;
         const rig_loop_out_t *o = &t->out.axis[a];
         if (o->valve_cmd_q30 > RIG_HARD_VALVE_CMD_Q30 || o->valve_cmd_q30 < -RIG_HARD_VALVE_CMD_Q30)
-            broken(__LINE__);
+            broken();
         if (o->true_pos_mm_q16 > half_plant + 65536 || o->true_pos_mm_q16 < -half_plant - 65536)
-            broken(__LINE__);
+            broken();
         if (t->ax[a].ref_q16 > half_soft || t->ax[a].ref_q16 < -half_soft)
-            broken(__LINE__);
+            broken();
         if (t->ax[a].count > RIG_TARGET_BUFFER_SAMPLES)
-            broken(__LINE__);
+            broken();
         if (c->limits.stroke_mm_q16 > c->plant_limits.stroke_mm_q16 ||
             c->limits.velocity_mm_s_q16 > c->plant_limits.velocity_mm_s_q16 ||
             c->limits.accel_mm_s2 > c->plant_limits.accel_mm_s2)
-            broken(__LINE__);
+            broken();
         ref[a] = t->ax[a].ref_q16;
     }
     if (t->ac.warp_max_q16 > t->plant_warp_max_q16)
-        broken(__LINE__);
+        broken();
     if ((rig_target_axes(t) > 1u) && (t->ac.warp_max_q16 > 0) && !t->ramping &&
         (t->state == RIG_STATE_RUNNING)) {
         const int64_t w = rig_warp_q16(t->ac.warp_w_q24, ref, rig_target_axes(t));
         if (w > (int64_t)t->ac.warp_max_q16 + 17 || w < -(int64_t)t->ac.warp_max_q16 - 17)
-            broken(__LINE__);
+            broken();
     }
     if (t->ramping && !(t->state == RIG_STATE_FAULT || t->state == RIG_STATE_DONE))
-        broken(__LINE__);
+        broken();
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -93,11 +90,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!g_ready) {
         char err[RIG_PARAMS_ERR_LEN];
         if (fake_default_coeffs(&g_coeffs) != 0)
-            setup_failed(__LINE__);
+            setup_failed();
         if ((rig_params_load(&g_four_params, ILCRIG_SOURCE_DIR "/hil/plants/four-poster.ini", err,
                              sizeof err) != 0) ||
             (rig_params_to_target(&g_four_params, &g_four, err, sizeof err) != 0))
-            setup_failed(__LINE__);
+            setup_failed();
         g_ready = 1;
     }
     g_port.n = 0u;
@@ -107,7 +104,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     g_port.plant = four ? &g_four_params : NULL;
     if ((four ? rig_target_init(&g_t, &cfg, &g_four, &port, now)
               : fake_init_one(&g_t, &cfg, &g_coeffs, &port, now)) != RIG_TARGET_OK)
-        setup_failed(__LINE__);
+        setup_failed();
     while (i < size) {
         uint8_t b = data[i++];
         switch (b % 4u) {
@@ -158,7 +155,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             check(&g_t);
         }
         if (rig_target_tick_due(&g_t))
-            broken(__LINE__);
+            broken();
     }
     return 0;
 }
